@@ -1,0 +1,7 @@
+"""WMR control workbench: trajectory-tracking controllers for differential-drive robots.
+
+Layers (imports only go downwards): errors → files (TOML, validation) → robot, trajectory,
+tracking, fuzzy, mpc model → controllers → simulate/results → metrics/report → cli.
+"""
+
+__version__ = "0.1.0"

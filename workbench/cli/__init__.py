@@ -1,0 +1,64 @@
+"""Command-line interface: ``workbench COMMAND ...`` (also ``python -m workbench``).
+
+The CLI is the only layer that touches argv, stdout and exit codes. Each command lives in a
+small module of this package, parses its arguments, calls one library function and prints.
+Heavy imports happen inside the commands so ``--help`` is instant. Every
+:class:`~workbench.errors.InputError` becomes one line per problem on stderr and exit status 2,
+with no traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import click
+
+from workbench import __version__
+
+
+class WorkbenchGroup(click.Group):
+    """A click group that turns the workbench's own errors into located lines and exit status 2."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        from workbench.errors import InputError, SimulationError
+
+        try:
+            return super().invoke(ctx)
+        except InputError as exc:
+            for problem in exc.problems:
+                click.echo(f"error: {problem}" if problem.severity == "error" else str(problem), err=True)
+            ctx.exit(2)
+        except SimulationError as exc:
+            click.echo(f"error: run failed: {exc}", err=True)
+            ctx.exit(2)
+        except KeyboardInterrupt:
+            click.echo("interrupted; outputs already written are complete, nothing is half-written", err=True)
+            ctx.exit(130)
+
+
+@click.group(cls=WorkbenchGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="workbench")
+def cli() -> None:
+    """Design, compare and teach trajectory-tracking controllers of differential-drive robots."""
+
+
+# Command modules register themselves on ``cli``; they import only click at module level.
+from workbench.cli import run as _run  # noqa: E402,F401
+from workbench.cli import bench as _bench  # noqa: E402,F401
+
+for _optional in ("fuzzy", "mpc", "report", "sweep", "grade"):
+    try:
+        __import__(f"workbench.cli.{_optional}")
+    except ModuleNotFoundError as _exc:  # a command module not written yet
+        if _exc.name != f"workbench.cli.{_optional}":
+            raise
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``workbench`` console script."""
+    cli.main(args=argv, prog_name="workbench")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,216 @@
+"""Reading user files: TOML with located syntax errors, pydantic validation as located problems,
+file hashes, and atomic writes.
+
+Every loader in the workbench goes through :func:`read_toml` and :func:`validate`, so every
+file reports its problems the same way: ``file: key.path: message``, all at once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import tempfile
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any, Callable, Iterator, TypeVar
+
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from workbench.errors import InputError, Problem, did_you_mean
+
+M = TypeVar("M", bound=BaseModel)
+
+#: Configuration shared by every definition model: immutable, no unknown keys, no type
+#: coercion (a string is not a number), no NaN or infinity.
+STRICT = ConfigDict(strict=True, extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Definition(BaseModel):
+    """Base of all user-file definitions (immutable plain data, validated once)."""
+
+    model_config = STRICT
+
+
+_TOML_POS = re.compile(r"\s*\(at line (\d+), column (\d+)\)")
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file; syntax errors become a :class:`InputError` naming line and column."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(Problem(str(path), "", "file not found")) from None
+    except IsADirectoryError:
+        raise InputError(Problem(str(path), "", "is a folder, expected a .toml file")) from None
+    except OSError as exc:
+        raise InputError(Problem(str(path), "", f"cannot read: {exc.strerror}")) from None
+    return parse_toml(raw, str(path))
+
+
+def parse_toml(raw: bytes | str, source: str) -> dict[str, Any]:
+    """Parse TOML text; see :func:`read_toml`."""
+    if isinstance(raw, bytes):
+        if b"\x00" in raw:
+            raise InputError(Problem(source, "", "is a binary file, not TOML text"))
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError(Problem(source, "", f"is not UTF-8 text (byte {exc.start})")) from None
+    else:
+        text = raw
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        m = _TOML_POS.search(msg)
+        where = f"line {m.group(1)}, column {m.group(2)}" if m else ""
+        raise InputError(Problem(source, where, f"TOML syntax error: {_TOML_POS.sub('', msg)}")) from None
+
+
+def _dotted(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _unwrap(tp: Any) -> Iterator[Any]:
+    """The concrete types inside Optional/Union/Annotated."""
+    origin = typing.get_origin(tp)
+    if origin is typing.Annotated:
+        yield from _unwrap(typing.get_args(tp)[0])
+    elif origin in (typing.Union, types.UnionType):
+        for arg in typing.get_args(tp):
+            yield from _unwrap(arg)
+    else:
+        yield tp
+
+
+def _fields_at(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    """Field names valid at ``loc`` (the parent of an unknown key), for did-you-mean."""
+    current: list[Any] = [model]
+    for part in loc:
+        nxt: list[Any] = []
+        for tp in current:
+            for t in _unwrap(tp):
+                origin = typing.get_origin(t)
+                if isinstance(t, type) and issubclass(t, BaseModel):
+                    field = t.model_fields.get(str(part))
+                    if field is not None:
+                        nxt.append(field.annotation)
+                elif origin in (dict, typing.Mapping) or origin is getattr(typing, "Dict", None):
+                    nxt.append(typing.get_args(t)[1])
+                elif origin in (list, tuple):
+                    args = typing.get_args(t)
+                    if args:
+                        nxt.append(args[0])
+        current = nxt
+    names: list[str] = []
+    for tp in current:
+        for t in _unwrap(tp):
+            if isinstance(t, type) and issubclass(t, BaseModel):
+                names.extend(f.alias or n for n, f in t.model_fields.items())
+    return names
+
+
+def _message(model: type[BaseModel], err: dict[str, Any]) -> tuple[str, str]:
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and ("[" in p or p.startswith("function-"))))
+    typ = err["type"]
+    if typ == "extra_forbidden":
+        key = str(loc[-1])
+        hint = did_you_mean(key, _fields_at(model, loc[:-1]))
+        return _dotted(loc), f"unknown key '{key}'{hint}"
+    if typ == "missing":
+        return _dotted(loc), "required key is missing"
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if typ not in ("value_error", "assertion_error") and "input" in err and not isinstance(err["input"], (dict, list)):
+        msg = f"{msg}, got {err['input']!r}"
+    return _dotted(loc), msg
+
+
+def validate(model: type[M], data: Any, source: str, context: dict[str, Any] | None = None) -> M:
+    """Validate ``data`` against ``model``; every problem becomes one located line.
+
+    Examples
+    --------
+    >>> class S(Definition):
+    ...     ts: float
+    >>> validate(S, {"tss": 0.1}, "a.toml")
+    Traceback (most recent call last):
+    ...
+    workbench.errors.InputError: a.toml: ts: required key is missing
+    a.toml: tss: unknown key 'tss' (did you mean 'ts'?)
+    """
+    try:
+        return model.model_validate(data, context=context)
+    except ValidationError as exc:
+        problems = []
+        for err in exc.errors():
+            where, msg = _message(model, dict(err))
+            problems.append(Problem(source, where, msg))
+        raise InputError(problems) from None
+
+
+def load(model: type[M], path: str | Path, context: dict[str, Any] | None = None) -> M:
+    """Read a TOML file and validate it as ``model``."""
+    return validate(model, read_toml(path), str(path), context)
+
+
+def sha256_file(path: str | Path) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def sha256_text(text: str | bytes) -> str:
+    """Hex SHA-256 of a string (UTF-8) or bytes.
+
+    Examples
+    --------
+    >>> sha256_text("abc")[:12]
+    'ba7816bf8f01'
+    """
+    return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
+
+
+def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w") -> None:
+    """Write a file through ``write(handle)`` into a temporary file, then rename it into place.
+
+    A failure part-way leaves the previous file (or none) where it was, never a half file.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, **({"newline": "", "encoding": "utf-8"} if "b" not in mode else {})) as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_text_atomic(path: str | Path, text: str) -> None:
+    """Write text atomically (see :func:`write_atomic`)."""
+    write_atomic(path, lambda fh: fh.write(text))
+
+
+def check_writable_dir(path: str | Path, source: str = "argument --out") -> Path:
+    """Fail early with a located problem if ``path`` cannot be created or written."""
+    path = Path(path)
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(Problem(source, "", f"'{path}': '{probe}' exists and is not a folder"))
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(Problem(source, "", f"'{path}' is not writable"))
+    return path

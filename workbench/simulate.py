@@ -1,0 +1,135 @@
+"""The closed-loop simulation: one short loop at fixed Ts with preallocated arrays.
+
+Per sample k: read the reference, call the controller (timed alone with ``perf_counter_ns``),
+apply the actuator limits (Eqs. 9–10, identical for every controller), record, integrate Eq. 6.
+Tracking errors are recomputed afterwards from the recorded poses (vectorised), so the loop
+only does what the robot does.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+import workbench
+from workbench import metrics
+from workbench.controllers import Controller
+from workbench.errors import SimulationError
+from workbench.files import sha256_text
+from workbench.kinematics import INTEGRATORS
+from workbench.limits import apply_limits
+from workbench.robot import Pose
+from workbench.scenario import LoadedScenario
+from workbench.tracking import wrap_array
+from workbench.trajectory import Reference
+
+#: Columns recorded inside the loop, in order.
+LOOP_COLUMNS = ("x", "y", "theta", "v_cmd", "omega_cmd", "v", "omega", "s_right", "s_left", "saturated", "accel_limited")
+
+
+@dataclass
+class Result:
+    """One run: labelled arrays (SI units) plus what determined it.
+
+    ``columns`` holds one array per ``steps.csv`` column; ``diagnostics`` the controller's own
+    per-step values; ``meta`` the controller parameters, input hashes and library versions.
+    """
+
+    run_id: str
+    controller: str
+    scenario: str
+    columns: dict[str, np.ndarray]
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, float] = field(default_factory=dict)
+    ts: float = 0.1
+
+    @property
+    def n(self) -> int:
+        return len(self.columns["t"])
+
+    def to_pandas(self) -> Any:
+        """The run as a tidy DataFrame, one row per step (the ``steps.csv`` schema)."""
+        from workbench.results import steps_frame
+
+        return steps_frame([self])
+
+
+def run_id_for(loaded: LoadedScenario, controller: Controller) -> str:
+    """Deterministic id: hash of the scenario definition, controller name and parameters, and the
+    workbench version — everything that determines the run."""
+    key = {
+        "scenario": loaded.scenario.model_dump(mode="json"),
+        "controller": controller.name,
+        "params": controller.params,
+        "workbench": workbench.__version__,
+    }
+    return sha256_text(json.dumps(key, sort_keys=True, default=str))[:16]
+
+
+def simulate(loaded: LoadedScenario, controller: Controller, reference: Reference | None = None) -> Result:
+    """Run ``controller`` on the scenario and return the recorded :class:`Result`."""
+    sc = loaded.scenario
+    ts, n, rb = sc.simulation.ts, sc.n_steps, sc.robot
+    ref = reference if reference is not None else sc.reference()
+    advance = INTEGRATORS[sc.simulation.integrator]
+    s_max, w_max, dmax, axle = rb.s_max, rb.omega_max, rb.max_wheel_acceleration * ts, rb.axle_length
+    use_sat, use_acc = sc.limits.saturation, sc.limits.acceleration
+    rec = np.empty((n, len(LOOP_COLUMNS)))
+    ctime = np.empty(n, dtype=np.int64)
+    diag = {name: np.full(n, np.nan) for name in controller.diagnostic_names}
+    x, y, th = sc.initial.pose
+    s_r, s_l = sc.initial.wheel_speeds
+    controller.reset()
+    clock = time.perf_counter_ns
+    for k in range(n):
+        r = ref.point(k)
+        pose = Pose(x, y, th)
+        t0 = clock()
+        v_cmd, w_cmd = controller.step(r.t, pose, r)
+        ctime[k] = clock() - t0
+        if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
+            raise SimulationError(f"{sc.name}/{controller.name}: non-finite command ({v_cmd}, {w_cmd}) at step {k} (t = {r.t:g} s)")
+        lim = apply_limits(v_cmd, w_cmd, s_r, s_l, s_max, w_max, dmax, axle,
+                           use_saturation=use_sat, use_acceleration=use_acc)
+        s_r, s_l = lim.s_right, lim.s_left
+        rec[k] = (x, y, th, v_cmd, w_cmd, lim.v, lim.omega, s_r, s_l, lim.saturated, lim.accel_limited)
+        for name in diag:
+            diag[name][k] = controller.diagnostics.get(name, np.nan)
+        x, y, th = advance(x, y, th, lim.v, lim.omega, ts)
+    return _result(loaded, controller, ref, rec, ctime, diag)
+
+
+def _result(loaded: LoadedScenario, controller: Controller, ref: Reference, rec: np.ndarray,
+            ctime: np.ndarray, diag: dict[str, np.ndarray]) -> Result:
+    sc = loaded.scenario
+    n = len(rec)
+    cols = {name: rec[:, i] for i, name in enumerate(LOOP_COLUMNS)}
+    x, y, th = cols["x"], cols["y"], cols["theta"]
+    xr, yr, thr = ref.x[:n], ref.y[:n], ref.theta[:n]
+    dx, dy = xr - x, yr - y
+    c, s = np.cos(th), np.sin(th)
+    e1, e2 = c * dx + s * dy, -s * dx + c * dy
+    kappa = sc.robot.wheel_radius
+    out = {
+        "step": np.arange(n), "t": ref.t[:n].copy(), "x": x, "y": y, "theta": th,
+        "x_ref": xr.copy(), "y_ref": yr.copy(), "theta_ref": thr.copy(),
+        "v_ref": ref.v[:n].copy(), "omega_ref": ref.omega[:n].copy(),
+        "e1": e1, "e2": e2, "e3": wrap_array(thr - th), "range_error": np.hypot(e1, e2),
+        "heading_error": np.arctan2(e2, e1),
+        "v_cmd": cols["v_cmd"], "omega_cmd": cols["omega_cmd"], "v": cols["v"], "omega": cols["omega"],
+        "wheel_speed_right": cols["s_right"] / kappa, "wheel_speed_left": cols["s_left"] / kappa,
+        "saturated": cols["saturated"].astype(bool), "accel_limited": cols["accel_limited"].astype(bool),
+        "compute_time_s": ctime * 1e-9,
+    }
+    out["limited"] = out["saturated"] | out["accel_limited"]
+    from workbench.manifest import run_meta
+
+    meta = run_meta(loaded, controller)
+    values = metrics.compute(out, sc.simulation.ts, sc.metrics.settling_band, (cols["s_right"], cols["s_left"]))
+    return Result(run_id_for(loaded, controller), controller.name, sc.name, out, diag, meta, values, sc.simulation.ts)

@@ -1,0 +1,266 @@
+"""Reference trajectories (paper section 3 and Eqs. 16–18, 30) and their registry.
+
+A trajectory gives the reference position and its first two time derivatives; from those,
+:func:`sample` derives the reference speed S_r, heading ϑ_r and turn rate Ω_r analytically:
+
+- S_r = ±√(ẋ_r² + ẏ_r²)            (Eq. 16)
+- ϑ_r = atan2(ẏ_r, ẋ_r) + iπ         (Eq. 17)
+- Ω_r = (ẋ_r ÿ_r − ẏ_r ẍ_r)/(ẋ_r² + ẏ_r²)   (Eq. 18)
+
+``direction = "reverse"`` (the default) chooses the integer i so that ϑ_r stays continuous through
+a cusp and S_r changes sign there: the robot is asked to drive backwards. ``"forward"`` keeps
+S_r ≥ 0 and lets ϑ_r jump by π at a cusp.
+
+Near a stop (|velocity| < ``stop_speed``) Eq. 18 is 0/0. There the tangent direction is taken
+from the acceleration (the limit of the velocity direction at a cusp), and Ω_r is set to 0, so the
+reference never holds NaN or an unbounded turn rate. This is our choice; the paper is silent.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal, NamedTuple, Union
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from workbench.errors import InputError, Problem
+from workbench.files import Definition
+
+Derivs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+class _Trajectory(Definition):
+    direction: Literal["reverse", "forward"] = Field(
+        "reverse", description="reverse: continuous heading, S_r < 0 after a cusp; forward: S_r >= 0, heading jumps by pi")
+    stop_speed: float = Field(5e-3, gt=0, description="below this reference speed [m/s] the heading comes from the acceleration and omega_r = 0")
+
+    label: ClassVar[str] = ""
+
+    def derivatives(self, t: np.ndarray) -> Derivs:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        return self.label
+
+
+class PaperEq30(_Trajectory):
+    """The paper's Eq. 30 exactly as printed: x = 1.1 + 0.7 sin(0.209 t), y = 0.9 + 0.7 cos(0.4189 t).
+
+    With cos in y this is not a figure-eight: it is the parabola y = 1.6 − 1.4((x − 1.1)/0.7)²
+    traced back and forth, with cusps near t = 7.5 s and 22.5 s (REFERENCE.md). Because
+    0.209 and 0.4189 are rounded, ẋ and ẏ vanish 16 ms apart near each cusp.
+    """
+
+    name: Literal["paper_eq30"]
+    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [1.1, 0.9]
+    amplitude: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.7, 0.7]
+    frequency: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.209, 0.4189]
+    label: ClassVar[str] = "paper Eq. 30 as printed (sin in x, cos in y: back-and-forth parabola with cusps)"
+
+    def derivatives(self, t: np.ndarray) -> Derivs:
+        (cx, cy), (ax, ay), (wx, wy) = self.center, self.amplitude, self.frequency
+        sx, cxs = np.sin(wx * t), np.cos(wx * t)
+        sy, cys = np.sin(wy * t), np.cos(wy * t)
+        return (cx + ax * sx, cy + ay * cys, ax * wx * cxs, -ay * wy * sy,
+                -ax * wx * wx * sx, -ay * wy * wy * cys)
+
+
+class Figure8(_Trajectory):
+    """Klančar–Škrjanc figure-eight: x = 1.1 + 0.7 sin(2πt/T), y = 0.9 + 0.7 sin(4πt/T), T = 30 s."""
+
+    name: Literal["figure8"]
+    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [1.1, 0.9]
+    amplitude: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.7, 0.7]
+    period: float = Field(30.0, gt=0, description="time of one full figure-eight [s]")
+    label: ClassVar[str] = "Klančar–Škrjanc figure-eight (sin in x, sin in y)"
+
+    def derivatives(self, t: np.ndarray) -> Derivs:
+        (cx, cy), (ax, ay) = self.center, self.amplitude
+        wx = 2.0 * math.pi / self.period
+        wy = 2.0 * wx
+        return (cx + ax * np.sin(wx * t), cy + ay * np.sin(wy * t),
+                ax * wx * np.cos(wx * t), ay * wy * np.cos(wy * t),
+                -ax * wx * wx * np.sin(wx * t), -ay * wy * wy * np.sin(wy * t))
+
+
+class Circle(_Trajectory):
+    """Circle of ``radius`` about ``center`` at constant ``speed``, counter-clockwise if speed > 0."""
+
+    name: Literal["circle"]
+    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    radius: float = Field(1.0, gt=0, description="[m]")
+    speed: float = Field(0.2, description="tangential speed [m/s]; negative turns clockwise")
+    start_angle: float = Field(0.0, description="polar angle of the start point [rad]")
+    label: ClassVar[str] = "circle at constant speed"
+
+    def derivatives(self, t: np.ndarray) -> Derivs:
+        r, w = self.radius, self.speed / self.radius
+        a = self.start_angle + w * t
+        c, s = np.cos(a), np.sin(a)
+        return (self.center[0] + r * c, self.center[1] + r * s, -r * w * s, r * w * c,
+                -r * w * w * c, -r * w * w * s)
+
+
+class Line(_Trajectory):
+    """Straight line from ``start`` along ``heading`` at constant ``speed``."""
+
+    name: Literal["line"]
+    start: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    heading: float = Field(0.0, description="[rad]")
+    speed: float = Field(0.2, ge=0, description="[m/s]")
+    label: ClassVar[str] = "straight line at constant speed"
+
+    def derivatives(self, t: np.ndarray) -> Derivs:
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        z = np.zeros_like(t)
+        return (self.start[0] + self.speed * c * t, self.start[1] + self.speed * s * t,
+                z + self.speed * c, z + self.speed * s, z, z)
+
+
+class CsvTrajectory(_Trajectory):
+    """User trajectory from a CSV file with columns ``t, x, y``; derivatives from smoothing splines.
+
+    Each coordinate is fitted by :func:`scipy.interpolate.make_smoothing_spline` (penalty chosen by
+    generalised cross-validation unless ``smoothing`` is given). Times are shifted so the file's
+    first sample is t = 0; past the last sample the reference holds the last point at rest.
+    """
+
+    name: Literal["csv"]
+    path: str = Field(description="CSV file, relative to the scenario file")
+    smoothing: float | None = Field(None, ge=0, description="spline penalty λ; omit for cross-validation")
+    label: ClassVar[str] = "user CSV trajectory (smoothing-spline derivatives)"
+
+    _data: Any = None
+
+    def bind(self, base: Path, source: str) -> "CsvTrajectory":
+        """Read and check the CSV (relative to ``base``); problems are located in ``source``."""
+        path = (base / self.path) if not Path(self.path).is_absolute() else Path(self.path)
+        where = "trajectory.path"
+        try:
+            with open(path, newline="", encoding="utf-8") as fh:
+                rows = list(csv.reader(fh))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(Problem(source, where, f"cannot read CSV '{path}': {exc}")) from None
+        if not rows or [c.strip() for c in rows[0]] != ["t", "x", "y"]:
+            raise InputError(Problem(str(path), "line 1", "header must be exactly: t,x,y"))
+        data = []
+        for i, row in enumerate(rows[1:], start=2):
+            if not row:
+                continue
+            try:
+                vals = [float(c) for c in row]
+            except ValueError:
+                raise InputError(Problem(str(path), f"line {i}", f"not three numbers: {','.join(row)}")) from None
+            if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+                raise InputError(Problem(str(path), f"line {i}", "need three finite numbers t,x,y"))
+            data.append(vals)
+        arr = np.array(data, dtype=float).reshape(-1, 3)
+        if len(arr) < 5:
+            raise InputError(Problem(str(path), "", f"too few points: {len(arr)}, need at least 5"))
+        bad = np.nonzero(np.diff(arr[:, 0]) <= 0)[0]
+        if bad.size:
+            raise InputError(Problem(str(path), f"line {bad[0] + 3}", "time must increase strictly"))
+        from scipy.interpolate import make_smoothing_spline
+
+        t = arr[:, 0] - arr[0, 0]
+        sx = make_smoothing_spline(t, arr[:, 1], lam=self.smoothing)
+        sy = make_smoothing_spline(t, arr[:, 2], lam=self.smoothing)
+        bound = self.model_copy()
+        bound._data = (t[-1], sx, sy, (sx.derivative(1), sy.derivative(1)), (sx.derivative(2), sy.derivative(2)))
+        return bound
+
+    @property
+    def span(self) -> float:
+        return float(self._data[0]) if self._data is not None else math.inf
+
+    def derivatives(self, t: np.ndarray) -> Derivs:
+        if self._data is None:
+            raise RuntimeError("CsvTrajectory used before bind()")
+        t_end, sx, sy, d1, d2 = self._data
+        inside = t <= t_end
+        tc = np.minimum(t, t_end)
+        out = [sx(tc), sy(tc), d1[0](tc), d1[1](tc), d2[0](tc), d2[1](tc)]
+        for i in range(2, 6):
+            out[i] = np.where(inside, out[i], 0.0)
+        return tuple(out)  # type: ignore[return-value]
+
+
+TrajectoryDef = Annotated[Union[PaperEq30, Figure8, Circle, Line, CsvTrajectory], Field(discriminator="name")]
+
+#: Registry: name → trajectory model.
+TRAJECTORIES: dict[str, type[_Trajectory]] = {
+    "paper_eq30": PaperEq30, "figure8": Figure8, "circle": Circle, "line": Line, "csv": CsvTrajectory}
+
+
+class RefPoint(NamedTuple):
+    """The reference at one sample: index, time [s], pose [m, m, rad], speed [m/s], turn rate [rad/s]."""
+
+    k: int
+    t: float
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A sampled reference: arrays over k = 0 … len−1 at spacing ``ts`` (extra samples past the
+    run let predictive controllers look ahead)."""
+
+    ts: float
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_rows", list(zip(range(len(self.t)), *(a.tolist() for a in (self.t, self.x, self.y, self.theta, self.v, self.omega)))))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def point(self, k: int) -> RefPoint:
+        """The reference at sample ``k`` (cheap: no NumPy scalars)."""
+        return RefPoint(*self._rows[k])  # type: ignore[attr-defined]
+
+
+def reference_signals(traj: _Trajectory, t: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(x, y, θ_r, S_r, Ω_r) at times ``t`` by Eqs. 16–18 with the direction rule of the module doc."""
+    x, y, dx, dy, ddx, ddy = (np.asarray(a, dtype=float) for a in traj.derivatives(np.asarray(t, dtype=float)))
+    speed2 = dx * dx + dy * dy
+    moving = speed2 >= traj.stop_speed ** 2
+    ux, uy = np.where(moving, dx, ddx), np.where(moving, dy, ddy)
+    defined = (ux * ux + uy * uy) > 1e-24
+    phi = np.arctan2(uy, ux)
+    if not defined.all():  # at rest with no acceleration: hold the last defined direction
+        idx = np.where(defined, np.arange(len(phi)), 0)
+        np.maximum.accumulate(idx, out=idx)
+        phi = np.where(defined[idx], phi[idx], 0.0)
+    theta = np.unwrap(2.0 * phi) / 2.0          # continuous modulo π: the "+ iπ" of Eq. 17
+    v = dx * np.cos(theta) + dy * np.sin(theta)  # signed S_r (Eq. 16)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        omega = np.where(moving, (dx * ddy - dy * ddx) / np.where(moving, speed2, 1.0), 0.0)
+    if traj.direction == "forward":
+        back = v < 0
+        theta = theta + np.pi * back
+        v = np.abs(v)
+    return x, y, theta, v, omega
+
+
+#: Samples sampled past the end of a run so predictive controllers can look ahead.
+LOOKAHEAD = 128
+
+
+def sample(traj: _Trajectory, ts: float, n: int, lookahead: int = LOOKAHEAD) -> Reference:
+    """Sample ``n`` reference points at spacing ``ts`` plus ``lookahead`` more."""
+    t = np.arange(n + lookahead, dtype=float) * ts
+    x, y, theta, v, omega = reference_signals(traj, t)
+    return Reference(ts, t, x, y, theta, v, omega)
