@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterator, TypeVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from workbench.errors import InputError, Problem, did_you_mean
+from workbench.errors import InputError, Problem, did_you_mean, unknown_name
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -93,10 +93,25 @@ def _unwrap(tp: Any) -> Iterator[Any]:
         yield tp
 
 
-def _fields_at(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
-    """Field names valid at ``loc`` (the parent of an unknown key), for did-you-mean."""
+def _tag_of(model: type[BaseModel], part: str) -> bool:
+    """Whether ``part`` is ``model``'s discriminator tag (a ``Literal`` field named ``name``)."""
+    field = model.model_fields.get("name")
+    return field is not None and typing.get_origin(field.annotation) is typing.Literal and part in typing.get_args(field.annotation)
+
+
+def _resolve(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[tuple[Any, ...], list[str]]:
+    """Walk ``loc`` through the model's types: drop pydantic's internal parts (union tags,
+    validator names) and return the cleaned location with the field names valid at its end."""
     current: list[Any] = [model]
+    clean: list[Any] = []
     for part in loc:
+        if isinstance(part, str) and ("[" in part or part.startswith("function-")):
+            continue
+        models = [t for tp in current for t in _unwrap(tp) if isinstance(t, type) and issubclass(t, BaseModel)]
+        tagged = [m for m in models if isinstance(part, str) and _tag_of(m, part) and part not in m.model_fields]
+        if tagged and len(models) > 1:
+            current = tagged
+            continue
         nxt: list[Any] = []
         for tp in current:
             for t in _unwrap(tp):
@@ -105,34 +120,54 @@ def _fields_at(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
                     field = t.model_fields.get(str(part))
                     if field is not None:
                         nxt.append(field.annotation)
-                elif origin in (dict, typing.Mapping) or origin is getattr(typing, "Dict", None):
+                elif origin in (dict, typing.Mapping):
                     nxt.append(typing.get_args(t)[1])
-                elif origin in (list, tuple):
-                    args = typing.get_args(t)
-                    if args:
-                        nxt.append(args[0])
+                elif origin in (list, tuple) and typing.get_args(t):
+                    nxt.append(typing.get_args(t)[0])
+        clean.append(part)
         current = nxt
-    names: list[str] = []
-    for tp in current:
-        for t in _unwrap(tp):
-            if isinstance(t, type) and issubclass(t, BaseModel):
-                names.extend(f.alias or n for n, f in t.model_fields.items())
-    return names
+    names = [f.alias or n for tp in current for t in _unwrap(tp)
+             if isinstance(t, type) and issubclass(t, BaseModel) for n, f in t.model_fields.items()]
+    return tuple(clean), names
+
+
+_PLAIN = {
+    "greater_than": "must be > {gt}", "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}", "less_than_equal": "must be <= {le}",
+    "float_type": "must be a number", "int_type": "must be an integer", "bool_type": "must be true or false",
+    "string_type": "must be a string", "list_type": "must be an array", "dict_type": "must be a table",
+    "model_type": "must be a table", "finite_number": "must be a finite number (not NaN or infinity)",
+    "too_short": "needs {min_length} item(s), got {actual_length}", "too_long": "takes at most {max_length} item(s), got {actual_length}",
+    "literal_error": "must be one of {expected}",
+}
 
 
 def _message(model: type[BaseModel], err: dict[str, Any]) -> tuple[str, str]:
-    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and ("[" in p or p.startswith("function-"))))
+    loc, names = _resolve(model, tuple(err["loc"]))
     typ = err["type"]
+    ctx = err.get("ctx") or {}
     if typ == "extra_forbidden":
         key = str(loc[-1])
-        hint = did_you_mean(key, _fields_at(model, loc[:-1]))
-        return _dotted(loc), f"unknown key '{key}'{hint}"
+        _, siblings = _resolve(model, loc[:-1])
+        return _dotted(loc), f"unknown key '{key}'{did_you_mean(key, siblings)}"
     if typ == "missing":
         return _dotted(loc), "required key is missing"
-    msg = err["msg"]
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
-    if typ not in ("value_error", "assertion_error") and "input" in err and not isinstance(err["input"], (dict, list)):
+    if typ == "union_tag_invalid":
+        tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
+        return _dotted(loc + (ctx.get("discriminator", "name").strip("'"),)), unknown_name(str(loc[-1]) if loc else "name", str(ctx.get("tag")), tags)
+    if typ == "union_tag_not_found":
+        return _dotted(loc + (ctx.get("discriminator", "name").strip("'"),)), "required key is missing"
+    if typ in _PLAIN:
+        try:
+            msg = _PLAIN[typ].format(**ctx)
+        except (KeyError, IndexError):
+            msg = err["msg"]
+    else:
+        msg = err["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
+    if typ not in ("value_error", "assertion_error", "too_short", "too_long") and "input" in err \
+            and not isinstance(err["input"], (dict, list)):
         msg = f"{msg}, got {err['input']!r}"
     return _dotted(loc), msg
 

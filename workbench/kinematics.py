@@ -27,7 +27,8 @@ def unicycle(t: float, x: tuple[float, float, float], u: tuple[float, float], pa
 def arc(x: float, y: float, theta: float, v: float, omega: float, ts: float) -> tuple[float, float, float]:
     """Exact integration of a constant (v, ω) over ``ts``: an arc of radius v/ω.
 
-    For small |ω·ts| the sinc form is evaluated by its series, so the straight line is exact too.
+    1 − cos(ω·ts) is evaluated as 2 sin²(ω·ts/2), which has no cancellation for small turns, so the
+    near-straight arcs are as accurate as the sharp ones; ω = 0 is the straight line exactly.
 
     Examples
     --------
@@ -35,13 +36,12 @@ def arc(x: float, y: float, theta: float, v: float, omega: float, ts: float) -> 
     [0.63662, 0.63662, 1.570796]
     """
     dth = omega * ts
-    if abs(dth) < 1e-6:
-        # sin(d)/d and (1 - cos d)/d to O(d^4)
-        s = 1.0 - dth * dth / 6.0
-        c = dth / 2.0 - dth ** 3 / 24.0
+    if dth == 0.0:
+        s, c = 1.0, 0.0
     else:
-        s = math.sin(dth) / dth
-        c = (1.0 - math.cos(dth)) / dth
+        half = math.sin(0.5 * dth)
+        s = math.sin(dth) / dth          # sin(d)/d
+        c = 2.0 * half * half / dth      # (1 − cos d)/d
     ct, st = math.cos(theta), math.sin(theta)
     d = v * ts
     return x + d * (s * ct - c * st), y + d * (s * st + c * ct), theta + dth

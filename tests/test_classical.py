@@ -1,0 +1,91 @@
+"""Kanayama and Samson laws: exact tracking from the reference, convergence from an offset, analytic cases."""
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.conftest import write_scenario
+from workbench.controllers import ControllerContext, build
+from workbench.errors import InputError
+from workbench.robot import Pose
+from workbench.scenario import load_scenario
+from workbench.simulate import simulate
+from workbench.trajectory import RefPoint
+
+D = 1 / 13
+
+LINE = """
+[trajectory]
+name = "line"
+start = [0.0, 0.0]
+heading = 0.5
+speed = 0.2
+[simulation]
+ts = 0.1
+duration = 20.0
+[initial]
+pose = {pose}
+wheel_speeds = {wheels}
+"""
+
+CIRCLE = """
+[trajectory]
+name = "circle"
+center = [0.0, 0.0]
+radius = 0.5
+speed = 0.2
+[simulation]
+ts = 0.1
+duration = 20.0
+[initial]
+pose = {pose}
+wheel_speeds = {wheels}
+"""
+
+
+def _run(tmp_path, text, controller):
+    loaded = load_scenario(write_scenario(tmp_path, text))
+    sc = loaded.scenario
+    ref = sc.reference()
+    return simulate(loaded, build(controller, ControllerContext(sc.robot, sc.simulation.ts, ref)), ref)
+
+
+@pytest.mark.parametrize("controller", ["kanayama", "samson"])
+def test_started_on_a_line_the_robot_drives_the_analytic_line(tmp_path, controller):
+    r = _run(tmp_path, LINE.format(pose="[0.0, 0.0, 0.5]", wheels="[0.2, 0.2]"), controller)
+    t = r.columns["t"]
+    assert r.columns["x"] == pytest.approx(0.2 * math.cos(0.5) * t, abs=1e-12)
+    assert r.columns["y"] == pytest.approx(0.2 * math.sin(0.5) * t, abs=1e-12)
+    assert r.metrics["max_error"] < 1e-12
+
+
+@pytest.mark.parametrize("controller", ["kanayama", "samson"])
+def test_started_on_a_circle_the_robot_drives_the_analytic_circle(tmp_path, controller):
+    """Radius 0.5 m at 0.2 m/s: ω = 0.4 rad/s; exact arcs keep the robot on x = r cos(ωt), y = r sin(ωt)."""
+    sr, sl = 0.2 + 0.2 * D, 0.2 - 0.2 * D
+    r = _run(tmp_path, CIRCLE.format(pose=f"[0.5, 0.0, {math.pi / 2}]", wheels=f"[{sr}, {sl}]"), controller)
+    t = r.columns["t"]
+    assert r.columns["x"] == pytest.approx(0.5 * np.cos(0.4 * t), abs=1e-11)
+    assert r.columns["y"] == pytest.approx(0.5 * np.sin(0.4 * t), abs=1e-11)
+
+
+@pytest.mark.parametrize("controller", ["kanayama", "samson"])
+@pytest.mark.parametrize("text, pose", [(LINE, "[0.0, -0.3, 0.0]"), (CIRCLE, "[0.8, 0.0, 1.0]")])
+def test_from_an_offset_the_robot_converges_to_the_reference(tmp_path, controller, text, pose):
+    r = _run(tmp_path, text.format(pose=pose, wheels="[0.0, 0.0]"), controller)
+    e = r.columns["range_error"]
+    assert e[0] > 0.25 and e[-20:].max() < 2e-3
+
+
+def test_kanayama_law_hand_calculation():
+    """e = (0.1, 0.2, 0.3) with v_r = 0.2, ω_r = 0.1, K = (2, 50, 14): the law's two lines by hand."""
+    ctl = build("kanayama", ControllerContext(None, 0.1, None, {"kx": 2.0, "ky": 50.0, "ktheta": 14.0}))  # type: ignore[arg-type]
+    v, w = ctl.step(0.0, Pose(0.0, 0.0, 0.0), RefPoint(0, 0.0, 0.1, 0.2, 0.3, 0.2, 0.1))
+    assert v == pytest.approx(0.2 * math.cos(0.3) + 2.0 * 0.1)
+    assert w == pytest.approx(0.1 + 0.2 * (50.0 * 0.2 + 14.0 * math.sin(0.3)))
+
+
+def test_unknown_gain_is_a_located_error_with_a_suggestion():
+    with pytest.raises(InputError, match="kxx: unknown key 'kxx' \\(did you mean 'kx'\\?\\)"):
+        build("kanayama", ControllerContext(None, 0.1, None, {"kxx": 1.0}))  # type: ignore[arg-type]

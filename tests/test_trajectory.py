@@ -1,0 +1,97 @@
+"""Reference trajectories: analytic signals (Eqs. 16–18), Eq. 30's cusps, direction modes, CSV input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from workbench.errors import InputError
+from workbench.trajectory import (TRAJECTORIES, Circle, CsvTrajectory, Figure8, Line, PaperEq30,
+                                  reference_signals, sample)
+
+
+def test_registry_has_the_required_trajectories():
+    assert {"paper_eq30", "figure8", "circle", "line", "csv"} <= set(TRAJECTORIES)
+
+
+def test_paper_eq30_is_the_printed_formula_and_a_parabola():
+    """x = 1.1 + 0.7 sin(0.209t), y = 0.9 + 0.7 cos(0.4189t); y ≈ 1.6 − 1.4((x−1.1)/0.7)²."""
+    t = np.linspace(0, 30, 301)
+    x, y, *_ = reference_signals(PaperEq30(name="paper_eq30"), t)
+    assert x == pytest.approx(1.1 + 0.7 * np.sin(0.209 * t))
+    assert y == pytest.approx(0.9 + 0.7 * np.cos(0.4189 * t))
+    # the parabola holds up to the rounding of 0.209 ≈ 2π/30 and 0.4189 ≈ 4π/30
+    assert np.max(np.abs(y - (1.6 - 1.4 * ((x - 1.1) / 0.7) ** 2))) < 0.02
+
+
+@pytest.mark.parametrize("ts", [0.1, 0.01, 0.001])
+def test_eq30_reverse_mode_is_finite_continuous_and_reverses_at_the_cusps(ts):
+    r = sample(PaperEq30(name="paper_eq30"), ts, int(round(30 / ts)) + 1, lookahead=0)
+    assert np.isfinite(r.theta).all() and np.isfinite(r.v).all() and np.isfinite(r.omega).all()
+    assert np.max(np.abs(r.omega)) < 13.0                       # bounded by Omega_max
+    assert np.max(np.abs(np.diff(r.theta))) < 0.35               # no π jump: continuous heading
+    # speed changes sign at each cusp (7.5 s and 22.5 s) and nowhere else
+    sign_changes = r.t[1:][np.diff(np.sign(np.where(np.abs(r.v) < 1e-12, 0, r.v))) != 0]
+    cusps = sorted({round(float(t) / 7.5) for t in sign_changes})
+    assert cusps == [1, 3]
+
+
+def test_eq30_forward_mode_keeps_speed_positive_and_jumps_the_heading():
+    tr = PaperEq30(name="paper_eq30", direction="forward")
+    r = sample(tr, 0.1, 301, lookahead=0)
+    assert (r.v >= 0).all()
+    jumps = np.abs(np.diff(r.theta))
+    assert np.sum(jumps > 2.5) == 2                              # one π jump per cusp
+    assert np.abs(jumps[jumps > 2.5] - np.pi).max() < 0.4
+
+
+def test_figure8_signals_match_the_analytic_derivatives():
+    t = np.linspace(0, 30, 3001)
+    x, y, th, v, om = reference_signals(Figure8(name="figure8"), t)
+    w = 2 * np.pi / 30
+    dx, dy = 0.7 * w * np.cos(w * t), 1.4 * w * np.cos(2 * w * t)
+    ddx, ddy = -0.7 * w * w * np.sin(w * t), -2.8 * w * w * np.sin(2 * w * t)
+    assert v == pytest.approx(np.hypot(dx, dy))                  # never stops: v > 0 throughout
+    assert om == pytest.approx((dx * ddy - dy * ddx) / (dx ** 2 + dy ** 2))
+    assert np.cos(th) == pytest.approx(dx / v, abs=1e-12)
+
+
+def test_circle_has_constant_speed_and_turn_rate_v_over_r():
+    r = sample(Circle(name="circle", radius=0.5, speed=0.2), 0.1, 100)
+    assert r.v == pytest.approx(np.full(len(r), 0.2))
+    assert r.omega == pytest.approx(np.full(len(r), 0.4))
+    assert np.hypot(r.x, r.y) == pytest.approx(np.full(len(r), 0.5))
+
+
+def test_line_at_rest_holds_its_heading():
+    r = sample(Line(name="line", heading=0.7, speed=0.0), 0.1, 10)
+    assert np.isfinite(r.theta).all() and np.ptp(r.theta) == 0.0
+    assert (r.v == 0).all() and (r.omega == 0).all()
+
+
+def _csv(tmp_path, rows, header="t,x,y"):
+    p = tmp_path / "traj.csv"
+    p.write_text(header + "\n" + "\n".join(",".join(f"{v:.10g}" for v in row) for row in rows) + "\n")
+    return p
+
+
+def test_csv_trajectory_of_a_sampled_circle_recovers_speed_and_turn_rate(tmp_path):
+    t = np.arange(0, 20.01, 0.05)
+    a = 0.4 * t
+    _csv(tmp_path, np.c_[t, 0.5 * np.cos(a), 0.5 * np.sin(a)])
+    tr = CsvTrajectory(name="csv", path="traj.csv", smoothing=1e-9).bind(tmp_path, "s.toml")
+    r = sample(tr, 0.1, 150, lookahead=0)
+    inner = slice(10, 140)                                        # away from the spline's free ends
+    assert r.v[inner] == pytest.approx(np.full(130, 0.2), abs=2e-3)
+    assert r.omega[inner] == pytest.approx(np.full(130, 0.4), abs=5e-3)
+
+
+@pytest.mark.parametrize("rows, header, message", [
+    ([[0, 0, 0], [1, 1, 1], [2, 2, 2]], "t,x,y", "too few points: 3"),
+    ([[0, 0, 0], [1, 1, 1], [1, 2, 2], [3, 3, 3], [4, 4, 4]], "t,x,y", "line 4: time must increase strictly"),
+    ([[0, 0, 0]] * 6, "time,x,y", "header must be exactly: t,x,y"),
+])
+def test_csv_trajectory_bad_input_is_located(tmp_path, rows, header, message):
+    _csv(tmp_path, rows, header)
+    with pytest.raises(InputError, match=message):
+        CsvTrajectory(name="csv", path="traj.csv").bind(tmp_path, "s.toml")
