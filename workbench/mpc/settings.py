@@ -11,7 +11,7 @@ Every key has one documented default (the Klančar–Škrjanc textbook values, R
     frozen_a = false                     # true: A(k) held over the horizon
     discretisation = "euler"             # euler (Eq. 25), zoh, tustin
     [mpc.qp]                             # the constrained variant (controller "mpc_qp") only
-    eps_abs = 1e-8 ...
+    eps_abs = 1e-6 …                     # see QPSettings
 
 Cross-field checks (sizes, symmetry, definiteness, eigenvalues) are field validators, so all
 problems of a file are reported together, each located (``settings/mpc.toml: mpc.q: ...``).
@@ -77,12 +77,12 @@ def _symmetric(a: np.ndarray) -> None:
 class QPSettings(Definition):
     """OSQP settings of the constrained variant and its constraint margin."""
 
-    eps_abs: float = Field(1e-8, gt=0, description="OSQP absolute tolerance")
-    eps_rel: float = Field(1e-8, gt=0, description="OSQP relative tolerance")
+    eps_abs: float = Field(1e-6, gt=0, description="OSQP absolute tolerance")
+    eps_rel: float = Field(1e-6, gt=0, description="OSQP relative tolerance")
     max_iter: int = Field(4000, ge=1, description="OSQP iteration limit")
-    polish: bool = Field(True, description="OSQP solution polishing (active-set refinement)")
+    polish: bool = Field(False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
     warm_start: bool = Field(True, description="start each solve from the previous solution shifted by one sample")
-    margin: float = Field(1e-6, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
+    margin: float = Field(1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
     initial_wheel_speeds: list[float] = Field([0.0, 0.0], min_length=2, max_length=2,
                                               description="wheel-centre speeds (right, left) [m/s] before the first step")
 
