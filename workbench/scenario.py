@@ -20,6 +20,7 @@ Layout (every key has a documented default except ``trajectory.name``)::
     acceleration = true                 # Eq. 10
     [metrics]
     settling_band = 0.05                # [m]
+    [disturbance]                       # optional: workbench.disturbance.Disturbance
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from typing import Annotated
 
 from pydantic import Field, field_validator
 
+from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import Definition, load, sha256_file
 from workbench.kinematics import INTEGRATORS
@@ -84,6 +86,7 @@ class Scenario(Definition):
     robot: RobotParams = RobotParams()
     limits: Limits = Limits()
     metrics: MetricSettings = MetricSettings()
+    disturbance: Disturbance | None = None
 
     @property
     def n_steps(self) -> int:

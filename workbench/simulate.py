@@ -1,7 +1,10 @@
 """The closed-loop simulation: one short loop at fixed Ts with preallocated arrays.
 
-Per sample k: read the reference, call the controller (timed alone with ``perf_counter_ns``),
-apply the actuator limits (Eqs. 9–10, identical for every controller), record, integrate Eq. 6.
+Per sample k: read the reference, call the controller on the (optionally noisy) pose (timed
+alone with ``perf_counter_ns``),
+apply the (optionally delayed) command through the actuator limits (Eqs. 9–10, identical for
+every controller), record, integrate Eq. 6 with what the wheels produce (gain error, slip; see
+:mod:`workbench.disturbance`).
 Tracking errors are recomputed afterwards from the recorded poses (vectorised), so the loop
 only does what the robot does.
 """
@@ -19,6 +22,7 @@ import numpy as np
 import workbench
 from workbench import metrics
 from workbench.controllers import Controller
+from workbench.disturbance import DisturbanceRun
 from workbench.errors import SimulationError
 from workbench.files import sha256_text
 from workbench.kinematics import INTEGRATORS
@@ -69,6 +73,8 @@ def run_id_for(loaded: LoadedScenario, controller: Controller) -> str:
         "params": controller.params,
         "workbench": workbench.__version__,
     }
+    if key["scenario"].get("disturbance") is None:  # runs without disturbance keep their old ids
+        key["scenario"].pop("disturbance", None)
     return sha256_text(json.dumps(key, sort_keys=True, default=str))[:16]
 
 
@@ -85,23 +91,26 @@ def simulate(loaded: LoadedScenario, controller: Controller, reference: Referenc
     diag = {name: np.full(n, np.nan) for name in controller.diagnostic_names}
     x, y, th = sc.initial.pose
     s_r, s_l = sc.initial.wheel_speeds
+    dist = DisturbanceRun(sc.disturbance, n) if sc.disturbance is not None and sc.disturbance.is_active() else None
     controller.reset()
     clock = time.perf_counter_ns
     for k in range(n):
         r = ref.point(k)
-        pose = Pose(x, y, th)
+        pose = Pose(*dist.measured(k, x, y, th)) if dist else Pose(x, y, th)
         t0 = clock()
         v_cmd, w_cmd = controller.step(r.t, pose, r)
         ctime[k] = clock() - t0
         if not (math.isfinite(v_cmd) and math.isfinite(w_cmd)):
             raise SimulationError(f"{sc.name}/{controller.name}: non-finite command ({v_cmd}, {w_cmd}) at step {k} (t = {r.t:g} s)")
-        lim = apply_limits(v_cmd, w_cmd, s_r, s_l, s_max, w_max, dmax, axle,
+        v_in, w_in = dist.delayed(k, v_cmd, w_cmd) if dist else (v_cmd, w_cmd)
+        lim = apply_limits(v_in, w_in, s_r, s_l, s_max, w_max, dmax, axle,
                            use_saturation=use_sat, use_acceleration=use_acc)
         s_r, s_l = lim.s_right, lim.s_left
         rec[k] = (x, y, th, v_cmd, w_cmd, lim.v, lim.omega, s_r, s_l, lim.saturated, lim.accel_limited)
         for name in diag:
             diag[name][k] = controller.diagnostics.get(name, np.nan)
-        x, y, th = advance(x, y, th, lim.v, lim.omega, ts)
+        v_act, w_act = dist.wheels(k, s_r, s_l, axle) if dist else (lim.v, lim.omega)
+        x, y, th = advance(x, y, th, v_act, w_act, ts)
     return _result(loaded, controller, ref, rec, ctime, diag)
 
 
@@ -131,5 +140,7 @@ def _result(loaded: LoadedScenario, controller: Controller, ref: Reference, rec:
     from workbench.manifest import run_meta
 
     meta = run_meta(loaded, controller)
+    if sc.disturbance is not None:
+        meta.update(sc.disturbance.meta())
     values = metrics.compute(out, sc.simulation.ts, sc.metrics.settling_band, (cols["s_right"], cols["s_left"]))
     return Result(run_id_for(loaded, controller), controller.name, sc.name, out, diag, meta, values, sc.simulation.ts)
