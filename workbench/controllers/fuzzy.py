@@ -1,0 +1,133 @@
+"""The fuzzy tracking controller (paper section 4) driven by an editable TOML rule base.
+
+Each output of the rule base drives one command: the command itself (``mode = "command"``) or a
+correction added to the feedforward (``mode = "correction"``: v = v_ref·cos e3 + Δv,
+ω = ω_ref + Δω). A command no output drives is the feedforward alone. Inputs read the signals
+range_error (ε_b), heading_error (ε_ϑ), e1, e2, e3, v_ref (S_r) and omega_ref (Ω_r).
+
+Per step it records, as ``diag_*`` columns: ``no_rule_fired`` (how many outputs had no rule
+firing; the policy then decides: error / hold the previous value / the output's default) and
+``inputs_clipped`` (how many inputs were outside their universe and clipped to it, as
+scikit-fuzzy does). With ``firing_diagnostics = true`` also, per output, the activation of the
+strongest rule (``top_<output>``) and its number (``top_rule_<output>``, 1-based).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field
+
+import workbench
+from workbench.controllers import ControllerContext
+from workbench.errors import SimulationError
+from workbench.files import Definition, sha256_file, validate
+from workbench.robot import Pose
+from workbench.tracking import tracking_error
+from workbench.trajectory import RefPoint
+
+
+class FuzzyOptions(Definition):
+    """Options of the fuzzy controller (``--rulebase``, ``--engine``, ``--set fuzzy.KEY=VALUE``)."""
+
+    rulebase: str | None = Field(None, description="rule file (.toml or .fis); default rulebases/paper.toml")
+    engine: Literal["fast", "skfuzzy"] = Field("fast", description="verified fast evaluator or scikit-fuzzy itself")
+    no_rule_fired: Literal["error", "hold", "default"] | None = Field(
+        None, description="override the rule base's inference.no_rule_fired policy")
+    firing_diagnostics: bool = Field(False, description="record the strongest rule of each output per step")
+
+
+def default_rulebase() -> Path:
+    """``rulebases/paper.toml`` in the working folder, else the copy shipped next to the package."""
+    local = Path("rulebases/paper.toml")
+    return local if local.exists() else Path(workbench.__file__).resolve().parents[1] / "rulebases/paper.toml"
+
+
+def make_engine(rb: Any, engine: str, source: str) -> Any:
+    """The named inference engine for rule base ``rb``."""
+    if engine == "skfuzzy":
+        from workbench.fuzzy.build import SkfuzzyEngine
+
+        return SkfuzzyEngine(rb, source)
+    from workbench.fuzzy.fast import FastEngine
+
+    return FastEngine(rb)
+
+
+class FuzzyController:
+    """Mamdani fuzzy tracking law; see the module docstring."""
+
+    name = "fuzzy"
+
+    def __init__(self, rb: Any, engine: Any, policy: str, path: Path, firing: bool = False):
+        self.rulebase, self.engine, self.policy, self.firing = rb, engine, policy, firing
+        self._inputs = [(n, d.signal, d.universe[0], d.universe[1]) for n, d in rb.inputs.items()]
+        self._outputs = [(n, d.command, d.mode, d.default) for n, d in rb.outputs.items()]
+        names = ["no_rule_fired", "inputs_clipped"]
+        if firing:
+            for n in rb.outputs:
+                names += [f"top_{n}", f"top_rule_{n}"]
+        self.diagnostic_names: tuple[str, ...] = tuple(names)
+        self.diagnostics: dict[str, float] = {}
+        self.params: dict[str, Any] = {"rulebase": str(path), "rulebase_sha256": sha256_file(path),
+                                       "engine": engine.name, "no_rule_fired": policy}
+        for out, bound in getattr(engine, "error_bounds", {}).items():
+            self.params[f"table_error_bound_{out}"] = bound
+        self._rule_no = {rb.label(i): i + 1 for i in range(len(rb.rules))}
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the held outputs (they restart at each output's default, else 0)."""
+        self._held = {n: (d if d is not None else 0.0) for n, _, _, d in self._outputs}
+        self.diagnostics = {}
+
+    def step(self, t: float, state: Pose, reference: RefPoint) -> tuple[float, float]:
+        """Command (v [m/s], ω [rad/s]) from the rule base."""
+        te = tracking_error(state.x, state.y, state.theta, reference.x, reference.y, reference.theta)
+        signal = {"range_error": te.range_error, "heading_error": te.heading_error, "e1": te.e1, "e2": te.e2,
+                  "e3": te.e3, "v_ref": reference.v, "omega_ref": reference.omega}
+        values, clipped = {}, 0
+        for name, sig, lo, hi in self._inputs:
+            x = signal[sig]
+            clipped += not (lo <= x <= hi)
+            values[name] = x
+        out = self.engine.evaluate(values)
+        missing = 0
+        command = {"v": reference.v * math.cos(te.e3), "omega": reference.omega}
+        for name, cmd, mode, default in self._outputs:
+            y = out[name]
+            if y != y:
+                missing += 1
+                if self.policy == "error":
+                    raise SimulationError(f"no fuzzy rule fired for output '{name}' at t = {t:g} s "
+                                          f"(inputs {values}); policy no_rule_fired = 'error'")
+                y = self._held[name] if self.policy == "hold" else float(default if default is not None else 0.0)
+            self._held[name] = y
+            command[cmd] = y if mode == "command" else command[cmd] + y
+        self.diagnostics = {"no_rule_fired": float(missing), "inputs_clipped": float(clipped)}
+        if self.firing:
+            for name, (_, acts) in self.engine.explain(values).items():
+                label = max(acts, key=lambda k: acts[k]) if acts else ""
+                self.diagnostics[f"top_{name}"] = acts[label] if label else math.nan
+                self.diagnostics[f"top_rule_{name}"] = float(self._rule_no[label]) if label else math.nan
+        return command["v"], command["omega"]
+
+
+def make_fuzzy(ctx: ControllerContext) -> FuzzyController:
+    """Factory: load, check and build the rule base named in ``ctx.options`` (once per run)."""
+    from workbench.fuzzy.definition import load
+
+    opts = validate(FuzzyOptions, dict(ctx.options), ctx.source)
+    path = Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
+    rb = load(path)
+    policy = opts.no_rule_fired or rb.inference.no_rule_fired
+    if policy == "default":
+        from workbench.errors import InputError, Problem
+
+        missing = [n for n, d in rb.outputs.items() if d.default is None]
+        if missing:
+            raise InputError([Problem(str(path), f"outputs.{n}.default", "required when no_rule_fired = 'default'")
+                              for n in missing])
+    return FuzzyController(rb, make_engine(rb, opts.engine, str(path)), policy, path, opts.firing_diagnostics)

@@ -1,0 +1,139 @@
+"""The fast engine: a lookup table over each system's input space, with a measured error bound.
+
+For every output system with one or two inputs, the exact evaluator
+(:mod:`workbench.fuzzy.inference`, which replicates scikit-fuzzy) is tabulated on a grid that
+contains every sample of the input universes, refined ``inference.lookup_refinement`` times
+(fewer when the grid would exceed :data:`MAX_TABLE_POINTS`). A step interpolates the table
+(linear or bilinear) in plain Python. Table points where no rule fires hold NaN; a cell with a
+NaN corner is evaluated exactly, so "no rule fired" is never interpolated away. The worst-case
+interpolation error is measured at build time on the cell centres (all of them in 1-D, a
+deterministic sample in 2-D) and reported as ``error_bound``. Systems with more inputs are
+evaluated exactly on every call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from workbench.fuzzy.definition import RuleBase
+from workbench.fuzzy.inference import System, compile_systems, evaluate
+
+#: largest table (grid points) built for one system.
+MAX_TABLE_POINTS = 45_000
+#: cells checked for the error bound of a 2-D table.
+BOUND_SAMPLES = 3_000
+
+
+@dataclass
+class Table:
+    """A tabulated system: grid axes, values (flat, row-major, NaN where no rule fired) and bound."""
+
+    lo: tuple[float, ...]
+    step: tuple[float, ...]
+    size: tuple[int, ...]
+    values: list[float]
+    error_bound: float
+
+
+def build_table(system: System, refinement: int) -> Table | None:
+    """Tabulate ``system`` (one or two inputs), or None when it has more inputs."""
+    dims = len(system.inputs)
+    if dims not in (1, 2):
+        return None
+    n0 = len(system.in_universe[0])
+    while refinement > 1 and ((n0 - 1) * refinement + 1) ** dims > MAX_TABLE_POINTS:
+        refinement -= 1
+    axes = [np.linspace(u[0], u[-1], (len(u) - 1) * refinement + 1) for u in system.in_universe]
+    if math.prod(len(a) for a in axes) > MAX_TABLE_POINTS:
+        return None
+    mesh = np.meshgrid(*axes, indexing="ij")
+    flat = [m.ravel() for m in mesh]
+    values = [evaluate(system, [f[k] for f in flat])[0] for k in range(flat[0].size)]
+    table = Table(tuple(float(a[0]) for a in axes), tuple(float(a[1] - a[0]) for a in axes),
+                  tuple(len(a) for a in axes), values, 0.0)
+    table.error_bound = _bound(system, table, axes)
+    return table
+
+
+def _bound(system: System, table: Table, axes: list[np.ndarray]) -> float:
+    """Max |table − exact| at cell centres (all in 1-D, a fixed sample in 2-D)."""
+    if len(axes) == 1:
+        points = [((axes[0][:-1] + axes[0][1:]) / 2.0)]
+    else:
+        rng = np.random.default_rng(0)
+        k = min(BOUND_SAMPLES, (len(axes[0]) - 1) * (len(axes[1]) - 1))
+        i = rng.integers(0, len(axes[0]) - 1, k)
+        j = rng.integers(0, len(axes[1]) - 1, k)
+        points = [(axes[0][i] + axes[0][i + 1]) / 2.0, (axes[1][j] + axes[1][j + 1]) / 2.0]
+    worst = 0.0
+    for k in range(points[0].size):
+        x = [float(p[k]) for p in points]
+        exact = evaluate(system, x)[0]
+        approx = lookup(table, x)
+        if math.isfinite(exact) and math.isfinite(approx):
+            worst = max(worst, abs(exact - approx))
+    return worst
+
+
+def lookup(table: Table, x: Sequence[float]) -> float:
+    """Interpolate ``table`` at ``x`` (already inside the universes); NaN if a corner is NaN."""
+    vals = table.values
+    if len(table.size) == 1:
+        n = table.size[0]
+        pos = (x[0] - table.lo[0]) / table.step[0]
+        i = min(max(int(pos), 0), n - 2)
+        f = pos - i
+        a, b = vals[i], vals[i + 1]
+        return a + f * (b - a)
+    n0, n1 = table.size
+    p = (x[0] - table.lo[0]) / table.step[0]
+    q = (x[1] - table.lo[1]) / table.step[1]
+    i = min(max(int(p), 0), n0 - 2)
+    j = min(max(int(q), 0), n1 - 2)
+    f, g = p - i, q - j
+    k = i * n1 + j
+    a, b, c, d = vals[k], vals[k + 1], vals[k + n1], vals[k + n1 + 1]
+    return (a * (1 - g) + b * g) * (1 - f) + (c * (1 - g) + d * g) * f
+
+
+class FastEngine:
+    """The default engine: lookup tables (1–2 inputs) or exact NumPy inference, same result as scikit-fuzzy."""
+
+    name = "fast"
+
+    def __init__(self, rb: RuleBase, tables: bool = True):
+        self.rulebase = rb
+        self.systems = compile_systems(rb)
+        self.tables = [build_table(s, rb.inference.lookup_refinement) if tables else None for s in self.systems]
+        self._plan = []
+        for s, t in zip(self.systems, self.tables):
+            self._plan.append((s.output, s.inputs, s.bounds, s, t))
+
+    @property
+    def error_bounds(self) -> dict[str, float]:
+        """Measured table error per output [output units] (0 for exactly evaluated outputs)."""
+        return {s.output: (t.error_bound if t else 0.0) for s, t in zip(self.systems, self.tables)}
+
+    def evaluate(self, values: Mapping[str, float]) -> dict[str, float]:
+        """Crisp outputs for ``values`` (input name → value); NaN where no rule fired."""
+        out = {}
+        for output, inputs, bounds, system, table in self._plan:
+            x = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
+            y = lookup(table, x) if table is not None else math.nan
+            if y != y:  # NaN: no table, or a corner where no rule fired → exact
+                y = evaluate(system, x)[0]
+            out[output] = y
+        return out
+
+    def explain(self, values: Mapping[str, float]) -> dict[str, tuple[float, dict[str, float]]]:
+        """Per output: exact crisp value (NaN if no rule fired) and each rule's activation."""
+        out = {}
+        for output, inputs, bounds, system, _ in self._plan:
+            x = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
+            y, acts = evaluate(system, x)
+            out[output] = (y, {r.label: float(a) for r, a in zip(system.rules, acts)})
+        return out
