@@ -89,3 +89,26 @@ def test_kanayama_law_hand_calculation():
 def test_unknown_gain_is_a_located_error_with_a_suggestion():
     with pytest.raises(InputError, match="kxx: unknown key 'kxx' \\(did you mean 'kx'\\?\\)"):
         build("kanayama", ControllerContext(None, 0.1, None, {"kxx": 1.0}))  # type: ignore[arg-type]
+
+
+def test_kanayama_damps_with_the_speed_magnitude_when_reversing():
+    """v_r < 0: default uses |v_r| K_θ sin e3 (stable); signed_damping gives the literal law."""
+    ref = RefPoint(0, 0.0, 0.0, 0.1, 0.3, -0.2, 0.0)
+    pose = Pose(0.0, 0.0, 0.0)
+    gains = {"kx": 2.0, "ky": 50.0, "ktheta": 14.0}
+    _, w = build("kanayama", ControllerContext(None, 0.1, None, gains)).step(0.0, pose, ref)  # type: ignore[arg-type]
+    _, w_lit = build("kanayama", ControllerContext(None, 0.1, None, {**gains, "signed_damping": True})).step(0.0, pose, ref)  # type: ignore[arg-type]
+    e2, e3 = 0.1, 0.3
+    assert w == pytest.approx(-0.2 * 50.0 * e2 + 0.2 * 14.0 * math.sin(e3))
+    assert w_lit == pytest.approx(-0.2 * (50.0 * e2 + 14.0 * math.sin(e3)))
+
+
+def test_literal_kanayama_law_diverges_when_the_reference_reverses(tmp_path):
+    """On the paper's back-and-forth parabola the literal law loses the track; the default does not."""
+    from workbench.runner import run_scenario
+    from tests.conftest import ROOT
+
+    paper = ROOT / "scenarios" / "paper.toml"
+    default, = run_scenario(paper, ["kanayama"])
+    literal, = run_scenario(paper, ["kanayama"], {"kanayama": {"signed_damping": True}})
+    assert default.metrics["total_error"] < 0.5 * literal.metrics["total_error"]

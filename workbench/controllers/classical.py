@@ -2,7 +2,11 @@
 
 - Kanayama et al. (ICRA 1990): v = v_r cos e3 + K_x e1, ω = ω_r + v_r (K_y e2 + K_θ sin e3),
   with Lyapunov function V = (e1² + e2²)/2 + (1 − cos e3)/K_y. The linearised lateral loop is
-  critically damped at K_θ = 2√K_y.
+  s² + v_r K_θ s + v_r² K_y: critically damped at K_θ = 2√K_y, and *unstable* when v_r < 0
+  (the law was published for forward motion). Our default therefore damps with |v_r|:
+  ω = ω_r + v_r K_y e2 + |v_r| K_θ sin e3, which is Kanayama's law wherever v_r ≥ 0 and keeps the
+  loop stable when a reference reverses (Eq. 30's cusps). ``signed_damping = true`` gives the
+  literal formula.
 - Samson-type nonlinear law: v = v_r cos e3 + K_x e1, ω = ω_r + K_y v_r (sin e3/e3) e2 + K_θ e3,
   with K_x = K_θ = 2ζ√(ω_r² + g v_r²) and K_y = g (textbook ζ = 0.9, g = 85).
 """
@@ -28,6 +32,7 @@ class KanayamaGains(Definition):
     kx: float = Field(2.0, gt=0, description="K_x [1/s]")
     ky: float = Field(50.0, gt=0, description="K_y [1/m²]")
     ktheta: float = Field(2.0 * math.sqrt(50.0), gt=0, description="K_θ [1/m]")
+    signed_damping: bool = Field(False, description="true: literal v_r K_θ sin e3 (unstable when v_r < 0); false: |v_r| K_θ sin e3")
 
 
 class SamsonGains(Definition):
@@ -48,6 +53,7 @@ class Kanayama:
         self.params: dict[str, Any] = gains.model_dump()
         self.diagnostics: dict[str, float] = {}
         self._k = (gains.kx, gains.ky, gains.ktheta)
+        self._signed = gains.signed_damping
 
     def reset(self) -> None:
         """Stateless: nothing to reset."""
@@ -57,7 +63,8 @@ class Kanayama:
         e1, e2, e3, _, _ = tracking_error(state.x, state.y, state.theta, reference.x, reference.y, reference.theta)
         kx, ky, kth = self._k
         vr = reference.v
-        return vr * math.cos(e3) + kx * e1, reference.omega + vr * (ky * e2 + kth * math.sin(e3))
+        damp = vr if self._signed else abs(vr)
+        return vr * math.cos(e3) + kx * e1, reference.omega + vr * ky * e2 + damp * kth * math.sin(e3)
 
 
 class Samson:

@@ -1,0 +1,101 @@
+"""``workbench report``: runs (reused where unchanged), tables, figures, Markdown and a
+self-contained HTML page, and a manifest — written into a temporary folder and swapped into
+place only when complete, so a failure leaves the previous report intact."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from workbench.files import check_writable_dir, sha256_file, write_text_atomic
+from workbench.manifest import library_versions, platform_info
+from workbench.report.spec import LoadedSpec, load_spec
+
+
+@dataclass
+class ReportOutcome:
+    """What a report run did."""
+
+    out: Path
+    computed: list[str] = field(default_factory=list)
+    reused: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+    files: list[str] = field(default_factory=list)
+
+
+def default_out(spec: LoadedSpec) -> Path:
+    """``reports/<spec name>/`` beside the spec file."""
+    return spec.path.parent / spec.name
+
+
+def build_report(spec_path: str | Path, out: str | Path | None = None,
+                 progress: Callable[[str], None] | None = None) -> ReportOutcome:
+    """Build the report of ``spec_path`` into ``out`` (see the module docstring)."""
+    from workbench.report import runs as runs_mod
+
+    t0 = time.perf_counter()
+    spec = load_spec(spec_path)
+    out = Path(out) if out is not None else default_out(spec)
+    check_writable_dir(out)
+    planned = runs_mod.plan(spec)
+    runs_df, steps_df = runs_mod.execute(planned, out, progress)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        files = write_report(tmp, spec, planned, runs_df, steps_df, progress)
+        _swap(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    outcome = ReportOutcome(out, [f"{r.label}@{r.scenario.name}" for r in planned if not r.reused],
+                            [f"{r.label}@{r.scenario.name}" for r in planned if r.reused],
+                            time.perf_counter() - t0, files)
+    return outcome
+
+
+def _swap(tmp: Path, out: Path) -> None:
+    """Replace ``out`` by the finished ``tmp`` folder (rename; the old one is removed after)."""
+    old = None
+    if out.exists():
+        old = out.parent / f".{out.name}.old-{time.time_ns()}"
+        out.rename(old)
+    tmp.rename(out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: Any, steps_df: Any,
+                 progress: Callable[[str], None] | None) -> list[str]:
+    """Write every file of the report into ``folder``; returns their names."""
+    from workbench.report import document
+    from workbench.results import _write_csv
+
+    _write_csv(steps_df, folder / "steps.csv")
+    _write_csv(runs_df, folder / "runs.csv")
+    if progress:
+        progress("tables and figures")
+    sections = document.sections(folder, spec, planned, runs_df, steps_df)
+    md = document.markdown_report(spec, planned, sections)
+    write_text_atomic(folder / "report.md", md)
+    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title))
+    write_text_atomic(folder / "manifest.json", json.dumps(manifest(spec, planned), indent=2, sort_keys=True, default=str) + "\n")
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
+
+
+def manifest(spec: LoadedSpec, planned: list[Any]) -> dict[str, Any]:
+    """Command, spec, input hashes, library versions, platform, seed, and which runs were reused."""
+    return {
+        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "spec": str(spec.path),
+        "inputs": {str(p): sha256_file(p) for p in spec.input_files()},
+        "versions": library_versions(),
+        "platform": platform_info(),
+        "seed": spec.spec.report.seed,
+        "runs": [{"controller": r.label, "scenario": r.scenario.name, "key": r.key, "reused": r.reused} for r in planned],
+    }

@@ -1,0 +1,141 @@
+"""Run figures drawn from the tidy step table (never from live objects): paths against the
+reference (paper Figs. 10–11), per-step processing time (Figs. 12–13), commands against their
+limits (Figs. 14–15) and the position error of all controllers on one plot.
+
+Each ``plot_*`` function takes an ``ax`` (or a sequence of them) and returns the artists, as
+python-control's plot functions do; ``figure_*`` functions make a whole
+:class:`matplotlib.figure.Figure` (no pyplot, no global state).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+
+
+def _controllers(steps: "pd.DataFrame") -> list[str]:
+    return list(dict.fromkeys(steps["controller"].astype(str)))
+
+
+def plot_path(ax: "Axes", run: "pd.DataFrame", label: str) -> list[Any]:
+    """Robot path against the reference path of one run (x, y in metres)."""
+    h = ax.plot(run["x_ref"], run["y_ref"], color="0.55", lw=1.2, ls="--", label="reference")
+    h += ax.plot(run["x"], run["y"], lw=1.6, label=label)
+    h += ax.plot(run["x"].iloc[:1], run["y"].iloc[:1], "o", color=h[-1].get_color(), ms=5, label="start")
+    h += ax.plot(run["x_ref"].iloc[:1], run["y_ref"].iloc[:1], "s", color="0.4", ms=4, label="reference start")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    return h
+
+
+def figure_paths(steps: "pd.DataFrame", scenario: str) -> Figure:
+    """One panel per controller: path followed against the reference."""
+    names = _controllers(steps)
+    cols = min(len(names), 3)
+    rows = int(np.ceil(len(names) / cols))
+    fig = Figure(figsize=(4.2 * cols, 3.9 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax, name in zip(axes, names):
+        plot_path(ax, steps[steps["controller"].astype(str) == name], name)
+        ax.set_title(f"{name} — {scenario}")
+        ax.legend(fontsize=7, loc="best")
+    for ax in axes[len(names):]:
+        ax.set_visible(False)
+    return fig
+
+
+def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None) -> list[Any]:
+    """Per-step controller compute time of every controller [s], log scale, with Ts marked."""
+    h = []
+    for name in _controllers(steps):
+        run = steps[steps["controller"].astype(str) == name]
+        h += ax.plot(run["t"], run["compute_time_s"], lw=0.9, label=f"{name} (median {run['compute_time_s'].median() * 1e6:.3g} µs)")
+    if ts is not None:
+        h.append(ax.axhline(ts, color="k", ls=":", lw=1, label=f"Ts = {ts:g} s"))
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("compute time per step [s]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    return h
+
+
+def figure_compute_time(steps: "pd.DataFrame", scenario: str, ts: float) -> Figure:
+    fig = Figure(figsize=(8, 3.8), layout="constrained")
+    ax = fig.subplots()
+    plot_compute_time(ax, steps, ts)
+    ax.set_title(f"Processing time per step — {scenario}")
+    return fig
+
+
+def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, omega_max: float) -> list[Any]:
+    """v and ω commanded (thin) and applied (thick) against ±S_max and ±Ω_max."""
+    h = []
+    for ax, cmd, app, lim, unit in ((axes[0], "v_cmd", "v", s_max, "v [m/s]"), (axes[1], "omega_cmd", "omega", omega_max, "ω [rad/s]")):
+        h += ax.plot(run["t"], run[cmd], lw=0.8, alpha=0.7, label="commanded")
+        h += ax.plot(run["t"], run[app], lw=1.5, label="applied (Eqs. 9–10)")
+        for sign in (1, -1):
+            h.append(ax.axhline(sign * lim, color="r", ls="--", lw=0.9))
+        ax.set_ylabel(unit)
+        ax.grid(True, alpha=0.3)
+        span = max(float(np.nanmax(np.abs(run[app]))), lim) * 1.15
+        cmax = float(np.nanmax(np.abs(run[cmd])))
+        ax.set_ylim(-max(span, min(cmax * 1.05, 3 * lim)), max(span, min(cmax * 1.05, 3 * lim)))
+    axes[1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=7, loc="upper right")
+    return h
+
+
+def figure_commands(steps: "pd.DataFrame", scenario: str, s_max: float, omega_max: float) -> Figure:
+    """For each controller, v and ω against their limits (paper Figs. 14–15)."""
+    names = _controllers(steps)
+    fig = Figure(figsize=(4.2 * len(names), 5.0), layout="constrained")
+    axes = fig.subplots(2, len(names), squeeze=False, sharex=True)
+    for j, name in enumerate(names):
+        plot_commands(axes[:, j], steps[steps["controller"].astype(str) == name], s_max, omega_max)
+        axes[0, j].set_title(f"{name} — {scenario}")
+    return fig
+
+
+def plot_errors(ax: "Axes", steps: "pd.DataFrame") -> list[Any]:
+    """Position error (range error ε_b) over time, one line per controller."""
+    h = []
+    for name in _controllers(steps):
+        run = steps[steps["controller"].astype(str) == name]
+        h += ax.plot(run["t"], run["range_error"], lw=1.3, label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("position error [m]")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return h
+
+
+def figure_errors(steps: "pd.DataFrame", scenario: str) -> Figure:
+    fig = Figure(figsize=(8, 3.8), layout="constrained")
+    ax = fig.subplots()
+    plot_errors(ax, steps)
+    ax.set_title(f"Position error, all controllers — {scenario}")
+    return fig
+
+
+def save(fig: Figure, folder: Any, name: str, svg: bool = True) -> list[str]:
+    """Save ``fig`` as ``name.png`` (and ``name.svg``) in ``folder``; returns the file names."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fig.savefig(folder / f"{name}.png", dpi=110)
+    names = [f"{name}.png"]
+    if svg:
+        fig.savefig(folder / f"{name}.svg")
+        names.append(f"{name}.svg")
+    return names

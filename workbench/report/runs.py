@@ -1,0 +1,147 @@
+"""The runs of a report: build every controller first (so bad rule bases fail before any run),
+then reuse each run whose key is unchanged from the previous output and compute the others.
+
+A run's key is the SHA-256 of everything that determines it: the scenario file's bytes (and a
+CSV trajectory's), the controller type and options with every referenced file replaced by the
+hash of its bytes, and the versions of the workbench and of the numeric libraries.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+from workbench.controllers import Controller, ControllerContext, factory
+from workbench.files import sha256_file, sha256_text
+from workbench.manifest import library_versions
+from workbench.scenario import LoadedScenario, load_scenario
+from workbench.simulate import Result, simulate
+from workbench.trajectory import CsvTrajectory
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from workbench.report.spec import ControllerSpec, LoadedSpec
+
+
+@dataclass
+class PlannedRun:
+    """One (scenario, controller) pair of a report."""
+
+    scenario: LoadedScenario
+    spec: "ControllerSpec"
+    label: str
+    options: dict[str, Any]
+    key: str
+    controller: Controller | None = None
+    result: Result | None = None
+    reused: bool = False
+
+
+def run_key(loaded: LoadedScenario, ctype: str, options: dict[str, Any]) -> str:
+    """Cache key of a run (see the module docstring)."""
+    files = {}
+    opts = {}
+    for k, v in sorted(options.items()):
+        if isinstance(v, str) and k in ("rulebase", "settings") and Path(v).is_file():
+            files[k] = sha256_file(v)
+        else:
+            opts[k] = v
+    traj = loaded.scenario.trajectory
+    extra = ""
+    if isinstance(traj, CsvTrajectory) and loaded.path is not None:
+        csv = (loaded.path.parent / traj.path)
+        extra = sha256_file(csv) if csv.is_file() else ""
+    versions = {k: v for k, v in library_versions().items()}
+    payload = {"scenario": loaded.sha256, "csv": extra, "type": ctype, "options": opts, "files": files, "versions": versions}
+    return sha256_text(json.dumps(payload, sort_keys=True, default=str))[:20]
+
+
+def plan(spec: "LoadedSpec") -> list[PlannedRun]:
+    """Load every scenario and build every controller; all input problems surface here."""
+    from workbench.errors import InputError
+
+    problems = []
+    scenarios = []
+    for p in spec.scenarios:
+        try:
+            scenarios.append(load_scenario(p))
+        except InputError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise InputError(problems)
+    runs = []
+    for loaded in scenarios:
+        sc = loaded.scenario
+        reference = sc.reference()
+        for c in spec.controllers:
+            options = spec.options(c)
+            make = factory(c.type, f"{spec.path}: controllers")
+            try:
+                ctl = make(ControllerContext(sc.robot, sc.simulation.ts, reference, options,
+                                             source=f"{spec.path}: controllers '{c.name}'"))
+            except InputError as exc:
+                problems.extend(exc.problems)
+                continue
+            runs.append(PlannedRun(loaded, c, c.name, options, run_key(loaded, c.type, options), ctl))
+    if problems:
+        raise InputError(list(dict.fromkeys(problems)))
+    return runs
+
+
+def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | None"]:
+    """The previous report's runs and steps, if any (unreadable files count as none)."""
+    from workbench.results import load_runs, load_steps
+
+    if not (out / "runs.csv").is_file() or not (out / "steps.csv").is_file():
+        return None, None
+    try:
+        return load_runs(out), load_steps(out)
+    except (OSError, ValueError, KeyError):
+        return None, None
+
+
+def execute(runs: list[PlannedRun], out: Path, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """Reuse unchanged runs from ``out`` and simulate the rest; returns (runs, steps) frames."""
+    import pandas as pd
+
+    from workbench.results import runs_frame, steps_frame
+
+    old_runs, old_steps = previous_runs(out)
+    reuse: dict[str, str] = {}
+    if old_runs is not None and "cache_key" in old_runs.columns:
+        ok = old_runs[old_runs["status"].astype(str) == "ok"]
+        reuse = dict(zip(ok["cache_key"].astype(str), ok["run_id"].astype(str)))
+    run_frames, step_frames = [], []
+    for i, r in enumerate(runs, 1):
+        old_id = reuse.get(r.key)
+        if old_id is not None and old_steps is not None and old_runs is not None:
+            r.reused = True
+            run_frames.append(old_runs[old_runs["run_id"].astype(str) == old_id])
+            step_frames.append(old_steps[old_steps["run_id"].astype(str) == old_id])
+            if progress:
+                progress(f"[{i}/{len(runs)}] reused   {r.label} on {r.scenario.name}")
+            continue
+        if progress:
+            progress(f"[{i}/{len(runs)}] running  {r.label} on {r.scenario.name}")
+        res = simulate(r.scenario, r.controller)  # type: ignore[arg-type]
+        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type})
+        r.result = res
+        run_frames.append(runs_frame([res]))
+        step_frames.append(steps_frame([res]))
+    runs_df = _concat(run_frames)
+    steps_df = _concat(step_frames)
+    runs_df["reused"] = [r.reused for r in runs]
+    return runs_df, steps_df
+
+
+def _concat(frames: list["pd.DataFrame"]) -> "pd.DataFrame":
+    import pandas as pd
+
+    from workbench.results import _dtypes
+
+    plain = [f.astype({c: str for c in ("run_id", "controller", "scenario") if c in f.columns}) for f in frames]
+    return _dtypes(pd.concat(plain, ignore_index=True))

@@ -1,0 +1,167 @@
+"""Report specs (``reports/*.toml``): which scenarios, which controllers with which rule bases and
+settings, which metrics, tables and figures — and the paper's numbers to set beside ours.
+
+Paths in a spec are relative to the spec file. Example (``reports/paper.toml`` is the default)::
+
+    [report]
+    name = "paper"
+    title = "..."
+    seed = 0
+    scenarios = ["../scenarios/paper.toml", "../scenarios/figure8.toml"]
+    metrics = ["total_error", "rms_error", ...]
+    tables = ["paper_table4", "metrics", "timing"]
+    figures = ["membership", "paths", "compute_time", "commands", "errors", "control_surfaces", "stability"]
+
+    [[controllers]]
+    label = "fuzzy"            # name in tables and CSVs (unique)
+    type = "fuzzy"             # registry name
+    rulebase = "../rulebases/paper.toml"
+    engine = "fast"
+    [controllers.options]      # anything else the controller accepts (--set keys)
+
+    [paper]                    # the paper's numbers, by controller label
+    table4 = { fuzzy = 27.02, mpc = 37.50 }
+    processing_time_s = { fuzzy = 0.015, mpc = 0.3 }
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from workbench.errors import InputError, Problem, unknown_name
+from workbench.files import Definition, load
+from workbench.metrics import METRICS
+
+TABLES = ("paper_table4", "metrics", "timing")
+FIGURES = ("membership", "paths", "compute_time", "commands", "errors", "control_surfaces", "stability")
+
+
+class ControllerSpec(Definition):
+    """One controller of a report."""
+
+    label: str = Field("", description="name in tables and CSVs; defaults to type (+ engine)")
+    type: str = Field(description="controller registry name: kanayama, samson, fuzzy, mpc, mpc_qp")
+    rulebase: str | None = Field(None, description="fuzzy rule base, relative to the spec")
+    engine: Literal["fast", "skfuzzy"] | None = None
+    settings: str | None = Field(None, description="MPC settings file, relative to the spec")
+    options: dict[str, Any] = Field(default_factory=dict, description="further controller options")
+
+    @property
+    def name(self) -> str:
+        if self.label:
+            return self.label
+        return f"{self.type}_{self.engine}" if self.engine and self.engine != "fast" else self.type
+
+
+class PaperNumbers(Definition):
+    """The paper's reported results, keyed by controller label."""
+
+    table4: dict[str, float] = Field(default_factory=dict, description="Table 4 'error quantity'")
+    processing_time_s: dict[str, float] = Field(default_factory=dict, description="section 6.2 processing time [s]")
+    notes: str = ""
+
+
+class ReportSection(Definition):
+    """The ``[report]`` table."""
+
+    name: str = ""
+    title: str = "Controller comparison"
+    description: str = ""
+    seed: int = 0
+    scenarios: list[str] = Field(min_length=1)
+    metrics: list[str] = Field(default_factory=lambda: ["total_error", "iae", "rms_error", "max_error",
+                                                        "settling_time", "mean_error_after_transient",
+                                                        "control_effort", "limited_share"])
+    tables: list[str] = Field(default_factory=lambda: list(TABLES))
+    figures: list[str] = Field(default_factory=lambda: list(FIGURES))
+
+    @model_validator(mode="after")
+    def _names(self) -> "ReportSection":
+        problems = []
+        for key, valid, kind in (("metrics", METRICS, "metric"), ("tables", TABLES, "table"), ("figures", FIGURES, "figure")):
+            for i, name in enumerate(getattr(self, key)):
+                if name not in valid:
+                    problems.append(f"{key}[{i}]: {unknown_name(kind, name, valid)}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class ReportSpec(Definition):
+    """A whole report spec."""
+
+    report: ReportSection
+    controllers: list[ControllerSpec] = Field(min_length=1)
+    paper: PaperNumbers = PaperNumbers()
+
+
+class LoadedSpec:
+    """A validated spec with resolved paths."""
+
+    def __init__(self, spec: ReportSpec, path: Path):
+        self.spec, self.path = spec, path
+        self.name = spec.report.name or path.stem
+        base = path.parent
+        self.scenarios = [(base / s).resolve() for s in spec.report.scenarios]
+        self.controllers = spec.controllers
+
+    def resolve(self, rel: str | None) -> Path | None:
+        return None if rel is None else (self.path.parent / rel).resolve()
+
+    def options(self, c: ControllerSpec) -> dict[str, Any]:
+        """Controller options with paths resolved."""
+        opts = dict(c.options)
+        if c.rulebase is not None:
+            opts["rulebase"] = str(self.resolve(c.rulebase))
+        if c.engine is not None:
+            opts["engine"] = c.engine
+        if c.settings is not None:
+            opts["settings"] = str(self.resolve(c.settings))
+        return opts
+
+    def input_files(self) -> list[Path]:
+        """Every file the report reads: spec, scenarios, rule bases, settings."""
+        files = [self.path, *self.scenarios]
+        for c in self.controllers:
+            for rel in (c.rulebase, c.settings):
+                if rel is not None:
+                    files.append(self.resolve(rel))  # type: ignore[arg-type]
+        return list(dict.fromkeys(files))
+
+
+def load_spec(path: str | Path) -> LoadedSpec:
+    """Load and validate a report spec: names, files and labels are all checked before any run."""
+    path = Path(path)
+    spec = load(ReportSpec, path)
+    loaded = LoadedSpec(spec, path)
+    src = str(path)
+    problems: list[Problem] = []
+    for i, s in enumerate(spec.report.scenarios):
+        if not loaded.scenarios[i].is_file():
+            problems.append(Problem(src, f"report.scenarios[{i}]", f"scenario file not found: {s}"))
+    from workbench.controllers import available
+
+    valid = available()
+    labels: set[str] = set()
+    for i, c in enumerate(spec.controllers):
+        if c.type not in valid:
+            problems.append(Problem(src, f"controllers[{i}].type", unknown_name("controller", c.type, valid)))
+        for key in ("rulebase", "settings"):
+            rel = getattr(c, key)
+            if rel is not None and not loaded.resolve(rel).is_file():  # type: ignore[union-attr]
+                problems.append(Problem(src, f"controllers[{i}].{key}", f"file not found: {rel}"))
+        if c.name in labels:
+            problems.append(Problem(src, f"controllers[{i}].label", f"duplicate label '{c.name}'"))
+        labels.add(c.name)
+    if problems:
+        raise InputError(problems)
+    return loaded
+
+
+def check_file(path: Path) -> list[Problem]:
+    """``workbench check`` for report specs."""
+    load_spec(path)
+    return []
