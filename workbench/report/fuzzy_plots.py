@@ -1,0 +1,133 @@
+"""Figures of a fuzzy rule base: memberships (paper Figs. 5-8), control curves and surfaces,
+rule matrices and a rule-firing view like MATLAB's rule viewer.
+
+Plot functions take an ``ax`` and return their artists; :func:`write_figures` draws every
+figure of a :class:`~workbench.fuzzy.inspection.FigureData` into PNG files.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def plot_memberships(ax: Any, x: np.ndarray, terms: dict[str, np.ndarray], name: str, unit: str = "") -> list[Any]:
+    """Every term's membership function over the sampled universe; returns the lines."""
+    lines = []
+    for tname, mf in terms.items():
+        (line,) = ax.plot(x, mf, label=tname)
+        k = int(np.argmax(mf))
+        ax.annotate(tname, (x[k], min(1.0, mf[k]) + 0.03), ha="center", fontsize=8, color=line.get_color())
+        lines.append(line)
+    ax.set_xlabel(f"{name} [{unit}]" if unit else name)
+    ax.set_ylabel("membership")
+    ax.set_ylim(-0.02, 1.15)
+    ax.set_title(f"membership functions of {name}")
+    ax.grid(alpha=0.3)
+    return lines
+
+
+def plot_curve(ax: Any, x: np.ndarray, y: np.ndarray, xname: str, yname: str, unit: str = "") -> list[Any]:
+    """A single-input control curve; returns the line."""
+    lines = ax.plot(x, y, color="C0")
+    ax.set_xlabel(xname)
+    ax.set_ylabel(f"{yname} [{unit}]" if unit else yname)
+    ax.set_title(f"control curve of {yname}")
+    ax.grid(alpha=0.3)
+    return list(lines)
+
+
+def plot_surface(ax: Any, x: np.ndarray, y: np.ndarray, z: np.ndarray, xname: str, yname: str, zname: str) -> Any:
+    """A two-input control surface as filled contours (NaN where no rule fires); returns the contour set."""
+    cs = ax.contourf(x, y, z.T, levels=21, cmap="viridis")
+    ax.figure.colorbar(cs, ax=ax, label=zname)
+    ax.set_xlabel(xname)
+    ax.set_ylabel(yname)
+    ax.set_title(f"control surface of {zname}")
+    return cs
+
+
+def plot_rule_matrix(ax: Any, row_terms: tuple[str, ...], col_terms: tuple[str, ...], cells: dict[tuple[int, int], str],
+                     rows: str, cols: str, output: str) -> list[Any]:
+    """The rule matrix of a two-input system (output term per input-term pair); returns the texts."""
+    ax.set_xlim(-0.5, len(col_terms) - 0.5)
+    ax.set_ylim(len(row_terms) - 0.5, -0.5)
+    ax.set_xticks(range(len(col_terms)), col_terms)
+    ax.set_yticks(range(len(row_terms)), row_terms)
+    ax.set_xlabel(cols)
+    ax.set_ylabel(rows)
+    ax.set_title(f"rules for {output}")
+    texts = []
+    for (i, j), term in cells.items():
+        texts.append(ax.text(j, i, term, ha="center", va="center", fontsize=9))
+    ax.grid(alpha=0.3)
+    return texts
+
+
+def plot_firing(ax: Any, x: np.ndarray, terms: dict[str, np.ndarray], grid: np.ndarray, agg: np.ndarray,
+                value: float, output: str, unit: str = "") -> list[Any]:
+    """Output terms, the aggregated output set and its defuzzified value; returns the artists."""
+    artists = [ax.plot(x, mf, color="0.7", lw=0.8)[0] for mf in terms.values()]
+    artists.append(ax.fill_between(grid, agg, color="C1", alpha=0.5, label="aggregated set"))
+    if np.isfinite(value):
+        artists.append(ax.axvline(value, color="C3", label=f"crisp {value:.4g}"))
+    ax.set_xlabel(f"{output} [{unit}]" if unit else output)
+    ax.set_ylabel("membership")
+    ax.legend(fontsize=8)
+    return artists
+
+
+def plot_activations(ax: Any, rules: list[tuple[str, float]]) -> Any:
+    """Horizontal bars: activation of every rule; returns the bar container."""
+    labels = [r for r, _ in rules]
+    bars = ax.barh(range(len(rules)), [a for _, a in rules], color="C0")
+    ax.set_yticks(range(len(rules)), labels, fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("activation")
+    return bars
+
+
+def write_figures(data: Any, out: Path) -> list[Path]:
+    """Draw every figure of ``data`` (a FigureData) as PNG files in ``out``; returns the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+
+    def save(fig: Any, name: str) -> None:
+        path = out / f"{data.name}_{name}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+
+    for v in data.variables:
+        fig, ax = plt.subplots(figsize=(7, 3.2))
+        plot_memberships(ax, v["x"], v["terms"], v["name"], v["unit"])
+        save(fig, f"mf_{v['kind']}_{v['name']}")
+    for c in data.curves:
+        fig, ax = plt.subplots(figsize=(6, 4) if len(c["inputs"]) == 2 else (6, 3.2))
+        if len(c["inputs"]) == 1:
+            plot_curve(ax, c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"])
+        else:
+            plot_surface(ax, c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1], c["output"])
+        save(fig, f"curve_{c['output']}")
+    for m in data.matrices:
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        plot_rule_matrix(ax, m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
+        save(fig, f"rules_{m['output']}")
+    for f in data.firing:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [1, 2]})
+        plot_activations(a1, f["rules"])
+        at = ", ".join(f"{k} = {v:.4g}" for k, v in f["at"].items())
+        a1.set_title(f"rule activations at {at}", fontsize=9)
+        plot_firing(a2, f["x"], f["terms"], f["grid"], f["set"], f["value"], f["output"], f["unit"])
+        a2.set_title(f"aggregated {f['output']} set and its defuzzified value", fontsize=9)
+        save(fig, f"firing_{f['output']}")
+    return paths
