@@ -44,8 +44,8 @@ class MPC:
         self._f_r = decay_powers(a_r, self._h)
         self._ff = FEEDFORWARD[settings.feedforward]
         self._method = DISCRETISATIONS[settings.discretisation]
-        self._v = np.asarray(reference.v, dtype=float)
-        self._w = np.asarray(reference.omega, dtype=float)
+        self._v = np.array(reference.v, dtype=float)   # own copies: A(k+i) come from these
+        self._w = np.array(reference.omega, dtype=float)
 
     def reset(self) -> None:
         """Forget the last step's diagnostics (the law itself is stateless)."""

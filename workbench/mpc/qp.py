@@ -99,7 +99,6 @@ class ConstrainedMPC(MPC):
         self._solver.setup(pattern, np.zeros(2 * h), constraint_matrix(h, robot.axle_length),
                            -np.ones(4 * h), np.ones(4 * h), eps_abs=qs.eps_abs, eps_rel=qs.eps_rel,
                            max_iter=qs.max_iter, polishing=qs.polish, warm_starting=qs.warm_start, verbose=False)
-        self._ref_all = reference
         self.reset()
 
     def reset(self) -> None:
