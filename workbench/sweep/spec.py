@@ -1,0 +1,119 @@
+"""Sweep specs (``sweeps/*.toml``): a base scenario, controllers, fixed settings, axes and a seed.
+
+Layout::
+
+    name = "sampling_time"                 # defaults to the file name
+    description = "..."
+    scenario = "../scenarios/paper.toml"   # relative to this file
+    controllers = ["fuzzy", "mpc"]
+    seed = 1                               # random axes and disturbance seeds derive from it
+    samples = 1                            # random draws per grid cell (Monte Carlo size)
+    record_steps = true                    # also write steps.csv (one row per step per run)
+
+    [options.fuzzy]                        # base options of a controller (as --set would give)
+    engine = "fast"
+
+    [set]                                  # fixed values by location, applied before the axes
+    "scenario.disturbance.pose_noise" = [0.005, 0.005, 0.01]
+
+    [[axes]]                               # a grid axis: explicit values ...
+    location = "scenario.simulation.ts"
+    values = [0.01, 0.05, 0.1]
+    [[axes]]                               # ... or evenly spaced ones: [start, stop, count]
+    location = "start.distance"
+    linspace = [0.0, 2.0, 11]
+    [[axes]]                               # a random axis: one uniform draw per sample
+    location = "start.bearing"
+    random = "uniform"
+    low = -3.141592653589793
+    high = 3.141592653589793
+
+    [report]                               # see workbench.sweep.report
+    kind = "line"
+
+Points are the product of the grid axes times ``samples``; each point runs every controller.
+Sample s draws its random-axis values and its disturbance seed from
+``SeedSequence([seed, s])``, so every grid cell sees the same random starts and noise (common
+random numbers: differences between cells are not sampling noise).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field
+
+from workbench.files import Definition, load, sha256_file
+
+
+class Axis(Definition):
+    """One axis of a sweep: a location and its values (grid) or a distribution (random)."""
+
+    location: str = Field(description="what the axis changes; see workbench.sweep.locations")
+    label: str = Field("", description="column name in runs.csv (default: the location)")
+    values: list[Any] | None = Field(None, description="grid values")
+    linspace: list[float] | None = Field(None, min_length=3, max_length=3, description="[start, stop, count]")
+    random: Literal["uniform", "integers"] | None = Field(None, description="distribution of a random axis")
+    low: float | None = Field(None, description="lower bound of a random axis")
+    high: float | None = Field(None, description="upper bound of a random axis (exclusive for integers)")
+
+    @property
+    def column(self) -> str:
+        """The runs.csv column of this axis."""
+        return self.label or self.location
+
+    @property
+    def is_random(self) -> bool:
+        return self.random is not None
+
+
+class ReportSpec(Definition):
+    """What the generated sweep report shows (see :mod:`workbench.sweep.report`)."""
+
+    kind: Literal["line", "box", "none"] = Field("line", description="metric against x (line) or distributions (box)")
+    x: str = Field("", description="axis column on the x axis (line); default the first grid axis")
+    metrics: list[str] = Field(["total_error"], min_length=1, description="runs.csv metric columns shown")
+    group: list[str] = Field(["controller"], description="columns that make one line / box each")
+    log_x: bool = Field(False, description="logarithmic x axis")
+    mark_compute_time: bool = Field(False, description="mark each controller's median compute time on the x axis [s]")
+    reference_values: dict[str, float] = Field({}, description="labelled horizontal lines, e.g. paper values")
+    title: str = ""
+
+
+class SweepSpec(Definition):
+    """A validated sweep spec (plain data)."""
+
+    name: str = ""
+    description: str = ""
+    notes: str = ""
+    scenario: str = Field(description="base scenario file, relative to the spec")
+    controllers: list[str] = Field(min_length=1)
+    options: dict[str, dict[str, Any]] = {}
+    set: dict[str, Any] = {}
+    axes: list[Axis] = []
+    samples: int = Field(1, ge=1, le=1_000_000)
+    seed: int = Field(0, ge=0)
+    record_steps: bool = True
+    report: ReportSpec = ReportSpec()
+
+
+class LoadedSpec:
+    """A spec with its file, hash and resolved base scenario path."""
+
+    def __init__(self, spec: SweepSpec, path: Path, sha256: str):
+        self.spec, self.path, self.sha256 = spec, path, sha256
+
+    @property
+    def scenario_path(self) -> Path:
+        p = Path(self.spec.scenario)
+        return p if p.is_absolute() else self.path.parent / p
+
+
+def read_spec(path: str | Path) -> LoadedSpec:
+    """Read and type-check a spec file (the semantic checks are in :func:`workbench.sweep.plan.plan`)."""
+    path = Path(path)
+    spec = load(SweepSpec, path)
+    if not spec.name:
+        spec = spec.model_copy(update={"name": path.stem})
+    return LoadedSpec(spec, path, sha256_file(path))
