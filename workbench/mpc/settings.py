@@ -207,6 +207,26 @@ def load_settings(path: str | Path | None = None, overrides: Mapping[str, Any] |
     return MPCFile.model_validate({"mpc": data}).mpc, hashes
 
 
+def dumps(settings: MPCSettings) -> str:
+    """TOML text of ``settings`` as a ``[mpc]`` file (full matrices); :func:`loads` reads it back.
+
+    Examples
+    --------
+    >>> loads(dumps(MPCSettings(horizon=8))) == MPCSettings(horizon=8)
+    True
+    """
+    import tomli_w
+
+    return tomli_w.dumps({"mpc": settings.model_dump()})
+
+
+def loads(text: str, source: str = "<string>") -> MPCSettings:
+    """Settings from TOML text with an ``[mpc]`` table (problems located in ``source``)."""
+    from workbench.files import parse_toml
+
+    return validate(MPCFile, parse_toml(text, source), source).mpc
+
+
 def check_file(path: Path) -> list[Problem]:
     """``workbench check`` for an MPC settings file: raises InputError for errors, no warnings."""
     load_settings(path)
