@@ -182,3 +182,23 @@ def check_file(path: Path) -> list[Problem]:
 
     rb = load(path)
     return [p for p in semantic_problems(rb, str(path)) if p.severity == "warning"]
+
+
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "rulebase.schema.json"
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of rule files (for Taplo / Even Better TOML), generated from :class:`RuleBase`."""
+    schema = RuleBase.model_json_schema(by_alias=True, mode="validation")
+    schema = {"$schema": "https://json-schema.org/draft/2020-12/schema",
+              "$id": "https://wmr-workbench.example/schemas/rulebase.schema.json",
+              "title": "WMR workbench fuzzy rule base",
+              "description": "Mamdani rule base of the WMR control workbench; see docs/rulebases.md", **schema}
+    return schema
+
+
+def json_schema_text() -> str:
+    """:func:`json_schema` as the exact text of ``workbench/schemas/rulebase.schema.json``."""
+    import json
+
+    return json.dumps(json_schema(), indent=2, sort_keys=True, ensure_ascii=False) + "\n"
