@@ -14,7 +14,9 @@ frozen-time closed loop is
   ``controller.step`` at robot poses placed at errors ±δ·e_i from the reference pose
   (``controller.reset()`` before each evaluation, so stateful laws are linearised from their reset
   state). ``offset_v``/``offset_omega`` record cmd(e = 0) − (v_r, ω_r): nonzero means the
-  reference is not an equilibrium of the law and the linearisation is only indicative.
+  reference is not an equilibrium of the law and the linearisation is only indicative;
+  ``differentiable`` is False where one-sided differences disagree (a kink, e.g. a law of the
+  bearing atan2(e2, e1), undefined at e = 0): there the poles say nothing.
 
 Per step: the closed-loop poles through ``control.poles`` of a discrete ``control.ss``, the
 spectral radius (``unstable`` where it is ≥ 1), and the controllability matrix of (A(k), B(k))
@@ -41,7 +43,7 @@ from workbench.trajectory import Reference, RefPoint
 #: Columns of the per-step table, in order (units in :data:`UNITS`).
 COLUMNS = ("step", "t", "v_ref", "omega_ref", "k11", "k12", "k13", "k21", "k22", "k23", "offset_v", "offset_omega",
            "spectral_radius", "unstable", "pole1_re", "pole1_im", "pole2_re", "pole2_im", "pole3_re", "pole3_im",
-           "ctrb_rank", "ctrb_sigma_ratio", "controllable")
+           "ctrb_rank", "ctrb_sigma_ratio", "controllable", "differentiable")
 
 UNITS = {"t": "s", "v_ref": "m/s", "omega_ref": "rad/s", "k11": "1/s", "k12": "1/s", "k13": "m/(s rad)",
          "k21": "rad/(s m)", "k22": "rad/(s m)", "k23": "1/s", "offset_v": "m/s", "offset_omega": "rad/s"}
@@ -70,7 +72,8 @@ class StabilityTable:
         c = self.columns
         return {"controller": self.controller, "steps": int(len(c["step"])),
                 "max_spectral_radius": float(np.max(c["spectral_radius"])),
-                "unstable_steps": self.unstable_steps.tolist(), "uncontrollable_steps": self.uncontrollable_steps.tolist()}
+                "unstable_steps": self.unstable_steps.tolist(), "uncontrollable_steps": self.uncontrollable_steps.tolist(),
+                "non_differentiable_steps": c["step"][~c["differentiable"].astype(bool)].tolist()}
 
 
 def pose_at_error(ref: RefPoint, e: np.ndarray) -> Pose:
@@ -91,19 +94,27 @@ def pose_at_error(ref: RefPoint, e: np.ndarray) -> Pose:
     return Pose(ref.x - (c * e[0] - s * e[1]), ref.y - (s * e[0] + c * e[1]), th)
 
 
-def numerical_gain(controller: Controller, ref: RefPoint, delta: float = 1e-5) -> tuple[np.ndarray, np.ndarray]:
-    """K = ∂(v, ω)/∂e at e = 0 by central differences [(m/s, rad/s) per (m, m, rad)], and the
-    offset cmd(0) − (v_r, ω_r)."""
+def numerical_gain(controller: Controller, ref: RefPoint, delta: float = 1e-5,
+                   kink_tol: float = 1e-2) -> tuple[np.ndarray, np.ndarray, bool]:
+    """K = ∂(v, ω)/∂e at e = 0 by central differences [(m/s, rad/s) per (m, m, rad)], the offset
+    cmd(0) − (v_r, ω_r), and whether the law is differentiable there: the one-sided differences
+    agree within ``kink_tol``·(1 + |K|). A law of the bearing atan2(e2, e1) (the paper's fuzzy
+    heading error) is not: its linearisation at e = 0 does not exist and K is meaningless."""
     def cmd(e: np.ndarray) -> np.ndarray:
         controller.reset()
         return np.array(controller.step(ref.t, pose_at_error(ref, e), ref), dtype=float)
 
+    c0 = cmd(np.zeros(3))
     k = np.empty((2, 3))
+    smooth = True
     for i in range(3):
         d = np.zeros(3)
         d[i] = delta
-        k[:, i] = (cmd(d) - cmd(-d)) / (2.0 * delta)
-    return k, cmd(np.zeros(3)) - np.array((ref.v, ref.omega))
+        plus, minus = cmd(d), cmd(-d)
+        k[:, i] = (plus - minus) / (2.0 * delta)
+        forward, backward = (plus - c0) / delta, (c0 - minus) / delta
+        smooth &= bool(np.all(np.abs(forward - backward) <= kink_tol * (1.0 + np.abs(k[:, i]))))
+    return k, c0 - np.array((ref.v, ref.omega)), smooth
 
 
 def controllability(a: np.ndarray, b: np.ndarray, tol: float) -> tuple[int, float]:
@@ -142,21 +153,21 @@ def analyse(controller: Controller, reference: Reference, ts: float, n: int | No
         if own:
             a_h, b_h = controller.model(k)  # type: ignore[attr-defined]
             a, b = a_h[0], b_h[0]
-            gain, offset = controller.command_gain(k), np.zeros(2)  # type: ignore[attr-defined]
+            gain, offset, smooth = controller.command_gain(k), np.zeros(2), True  # type: ignore[attr-defined]
         else:
             a, b = a_all[k], b_all[k]
-            gain, offset = numerical_gain(controller, r, delta)
+            gain, offset, smooth = numerical_gain(controller, r, delta)
         closed = control.ss(a - b @ gain, b, np.eye(3), np.zeros((3, 2)), dt=ts)
         poles = np.asarray(control.poles(closed), dtype=complex)
         poles = poles[np.argsort(-np.abs(poles), kind="stable")]
         rho = float(np.abs(poles).max())
         rank, ratio = controllability(a, b, ctrb_tol)
         rows[k] = (k, r.t, r.v, r.omega, *gain.ravel(), *offset, rho, rho >= 1.0,
-                   *np.column_stack((poles.real, poles.imag)).ravel(), rank, ratio, rank == 3)
+                   *np.column_stack((poles.real, poles.imag)).ravel(), rank, ratio, rank == 3, smooth)
     columns = {name: rows[:, i] for i, name in enumerate(COLUMNS)}
     for name in ("step", "ctrb_rank"):
         columns[name] = columns[name].astype(int)
-    for name in ("unstable", "controllable"):
+    for name in ("unstable", "controllable", "differentiable"):
         columns[name] = columns[name].astype(bool)
     meta = {"controller": controller.name, "gain": "own closed form" if own else f"central differences, delta = {delta:g}",
             "model": getattr(getattr(controller, "settings", None), "discretisation", method) if own else method,

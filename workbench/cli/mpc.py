@@ -47,6 +47,9 @@ def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, se
         unstable, lost = s["unstable_steps"], s["uncontrollable_steps"]
         click.echo(f"{table.controller:10s} {loaded.name}: max spectral radius {s['max_spectral_radius']:.4f}, "
                    f"{len(unstable)} step(s) with rho >= 1{_list(unstable)}, controllability lost at {len(lost)} step(s){_list(lost)}")
+        if s["non_differentiable_steps"]:
+            click.echo(f"{'':10s} the law is not differentiable at the reference at {len(s['non_differentiable_steps'])} step(s): "
+                       "its linearisation, and so its poles there, are not meaningful")
         click.echo(f"wrote {csv_path}, {png}")
 
 

@@ -57,6 +57,15 @@ def plot_spectral_radius(ax: Axes, table: Table, label: str | None = None) -> li
         handles.append(ax.scatter(t[bad], rho[bad], s=12, color="tab:red", zorder=3, label="ρ ≥ 1"))
     for i, (a, b) in enumerate(_spans(t, ~table["controllable"].astype(bool))):
         handles.append(ax.axvspan(a, b, color="tab:orange", alpha=0.3, label="not controllable" if i == 0 else None))
+    if float(np.max(rho)) > 10.0:
+        ax.set_yscale("log")
+    rough = ~table["differentiable"].astype(bool) if "differentiable" in table else np.zeros(len(t), bool)
+    if rough.any():
+        handles.append(ax.scatter(t[rough], rho[rough], s=14, marker="x", color="k", zorder=4,
+                                  label="law not differentiable (poles not meaningful)"))
+        handles.append(ax.text(0.5, 0.5, f"law not differentiable at the reference\nat {int(rough.sum())} of {len(t)} steps:\n"
+                               "no linearisation, poles not meaningful", transform=ax.transAxes, ha="center",
+                               va="center", fontsize="small", bbox={"facecolor": "white", "alpha": 0.8}))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("spectral radius [-]")
     ax.legend(loc="best", fontsize="small")
@@ -74,7 +83,10 @@ def plot_poles(ax: Axes, table: Table) -> list[Any]:
     handles.append(sc)
     handles.append(ax.figure.colorbar(sc, ax=ax, label="t [s]"))
     ax.set_aspect("equal")
-    lim = max(1.1, float(np.max(np.abs(np.concatenate((re, im))))) * 1.05)
+    lim = min(max(1.1, float(np.max(np.abs(np.concatenate((re, im))))) * 1.05), 2.5)
+    outside = int(np.sum(np.maximum(np.abs(re), np.abs(im)) > lim))
+    if outside:
+        handles.append(ax.text(0.02, 0.02, f"{outside} pole(s) outside the view", transform=ax.transAxes, fontsize="small"))
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_xlabel("Re z")
