@@ -228,13 +228,17 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     grid = [(i, a) for i, a in enumerate(s.axes) if not a.is_random]
     rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
     # Each value alone: a wrong type or a refused option is located at its own item.
+    for key, value in s.set.items():
+        problems += _probe(app, [(key, value)], names, source, f'set."{key}"')
+    if problems:
+        raise InputError(list(dict.fromkeys(problems)))
     for i, a in enumerate(s.axes):
         probes = list(enumerate(_grid_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
         for j, value in probes:
             where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
                 (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
             problems += _probe(app, fixed + [(a.location, value)], names, source, where)
-    problems += _probe(app, fixed, names, source, "set") if not problems else []
+    problems += _probe(app, fixed, names, source, "set", every=True) if not problems else []
     if problems:
         raise InputError(list(dict.fromkeys(problems)))
     tasks: list[Task] = []
@@ -263,7 +267,8 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     return Plan(spec, tasks, [a.column for a in s.axes], key, names)
 
 
-def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], source: str, where: str) -> list[Problem]:
+def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], source: str, where: str,
+           every: bool = False) -> list[Problem]:
     """Problems of one assignment: the scenario must validate and every controller must build."""
     try:
         sc_data, options, files = app.apply(assign, None)
@@ -274,7 +279,7 @@ def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], sourc
     touched = {a[0].split(".")[1] for a in assign if a[0].startswith("controllers.")}
     out: list[Problem] = []
     for c in names:
-        if where != "set" and c not in touched:
+        if not every and c not in touched:
             continue
         opts = dict(options[c], **{k: str(materialise(v)) for k, v in files[c].items()})
         try:

@@ -1,0 +1,168 @@
+"""Sweeps: a small spec through a real local Dask cluster, resume, failures recorded, seeds, bad input."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from tests.conftest import ROOT
+from workbench.controllers import CONTROLLERS
+from workbench.errors import InputError
+from workbench.sweep.engine import run_sweep
+from workbench.sweep.plan import plan
+from workbench.sweep.spec import read_spec
+
+SMALL = f"""
+scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
+controllers = ["kanayama", "samson"]
+seed = 3
+samples = 2
+[set]
+"scenario.simulation.duration" = 3.0
+"scenario.disturbance.pose_noise" = [0.005, 0.005, 0.01]
+[[axes]]
+location = "controllers.kanayama.kx"
+values = [1.0, 2.0]
+[[axes]]
+location = "start.distance"
+random = "uniform"
+low = 0.2
+high = 1.0
+"""
+
+
+def _spec(tmp: Path, text: str = SMALL, name: str = "small.toml") -> Path:
+    path = tmp / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_small_spec_runs_on_a_local_dask_cluster_of_two_workers(tmp_path):
+    spec = _spec(tmp_path)
+    s = run_sweep(spec, tmp_path / "out", workers=2, processes=False)
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    # kanayama: 2 kx x 2 samples; samson does not depend on kx: 2 samples only
+    assert (s.ok, s.failed, s.mode) == (6, 0, "local cluster (2 threads)")
+    assert len(runs) == 6 and runs["run_id"].is_unique and (runs["status"] == "ok").all()
+    steps = pd.read_csv(tmp_path / "out" / "steps.csv")
+    assert len(steps) == 6 * 31 and set(steps["run_id"]) == set(runs["run_id"])
+    assert runs["start.distance"].between(0.2, 1.0).all()
+    assert runs.loc[runs.controller == "samson", "controllers.kanayama.kx"].isna().all()
+    assert (runs["version_dask"] != "missing").all() and runs["dist_seed"].nunique() == 2
+
+
+def test_same_spec_same_points_and_run_ids(tmp_path):
+    a, b = (plan(read_spec(_spec(tmp_path))) for _ in range(2))
+    assert [t.run_id for t in a.tasks] == [t.run_id for t in b.tasks]
+    other = plan(read_spec(_spec(tmp_path, SMALL.replace("seed = 3", "seed = 4"), "other.toml")))
+    assert {t.run_id for t in other.tasks}.isdisjoint(t.run_id for t in a.tasks)
+
+
+def test_start_distance_places_the_robot_at_that_distance_from_the_reference_start(tmp_path):
+    p = plan(read_spec(_spec(tmp_path)))
+    for t in p.tasks:
+        x, y, _ = t.scenario["initial"]["pose"]
+        assert math.hypot(x - 1.1, y - 1.6) == pytest.approx(t.values["start.distance"])
+
+
+def test_resume_after_an_interruption_runs_only_the_remaining_points(tmp_path):
+    spec, out = _spec(tmp_path), tmp_path / "out"
+
+    def stop(progress):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, out, workers=1, progress=stop)
+    first = pd.read_csv(out / "runs.csv")
+    assert 0 < len(first) < 6
+    with open(out / "runs.csv", "a", encoding="utf-8") as fh:   # a row cut off mid-write
+        fh.write("deadbeef,kanay")
+    s = run_sweep(spec, out, workers=1)
+    runs = pd.read_csv(out / "runs.csv")
+    assert s.skipped == len(first) and s.ok == 6 - len(first)
+    assert len(runs) == 6 and runs["run_id"].is_unique
+    assert len(pd.read_csv(out / "steps.csv")) == 6 * 31
+
+
+class _Flaky:
+    name, diagnostic_names, diagnostics = "flaky", (), {}
+
+    def __init__(self, fail: bool):
+        self.params, self.fail = {"fail": fail}, fail
+
+    def reset(self):
+        pass
+
+    def step(self, t, state, reference):
+        if self.fail and t > 0.5:
+            raise ZeroDivisionError("boom at t > 0.5")
+        return 0.1, 0.0
+
+
+def make_flaky(ctx):
+    return _Flaky(bool(ctx.options.get("fail", False)))
+
+
+def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    monkeypatch.setitem(CONTROLLERS, "flaky", "tests.test_sweep:make_flaky")
+    text = SMALL.replace('["kanayama", "samson"]', '["flaky"]').replace("kanayama.kx", "flaky.fail") \
+        .replace("values = [1.0, 2.0]", "values = [false, true]")
+    s = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=2, processes=False)
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    assert (s.ok, s.failed) == (2, 2)
+    bad = runs[runs.status == "failed"]
+    assert (bad["controllers.flaky.fail"]).all() and bad["error"].str.contains("ZeroDivisionError: boom").all()
+    assert runs.loc[runs.status == "ok", "total_error"].notna().all()
+
+
+def test_other_specs_results_are_refused_unless_forced(tmp_path):
+    out = tmp_path / "out"
+    run_sweep(_spec(tmp_path), out, workers=1, limit=1)
+    other = _spec(tmp_path, SMALL.replace("seed = 3", "seed = 9"), "other.toml")
+    with pytest.raises(InputError, match="holds results of a different spec"):
+        run_sweep(other, out, workers=1)
+    s = run_sweep(other, out, workers=1, force=True)
+    assert s.skipped == 0 and len(pd.read_csv(out / "runs.csv")) == 6
+
+
+BAD = [
+    ('location = "controllers.kanayama.kx"', 'location = "scenario.simulation.tss"',
+     "axes[0].location: unknown location 'scenario.simulation.tss' (did you mean 'ts'?)"),
+    ('location = "controllers.kanayama.kx"', 'location = "controllers.kanayam.kx"', "axes[0].location: unknown location"),
+    ("values = [1.0, 2.0]", "values = []", "axes[0].values: empty axis"),
+    ("low = 0.2\n", "", "axes[1].low: a random axis needs both bounds"),
+    ("values = [1.0, 2.0]", 'values = [1.0, "fast"]', "axes[0].values[1]: kx: must be a number"),
+    ("values = [1.0, 2.0]", "values = [1.0, -2.0]", "axes[0].values[1]: kx: must be > 0"),
+    ('"scenario.simulation.duration" = 3.0', '"scenario.simulation.duration" = "long"',
+     "set.\"scenario.simulation.duration\": simulation.duration: must be a number"),
+]
+
+
+@pytest.mark.parametrize("old,new,message", BAD, ids=[b[2][:30] for b in BAD])
+def test_bad_specs_exit_2_with_a_located_line_and_write_nothing(tmp_path, cli, old, new, message):
+    assert old in SMALL
+    spec = _spec(tmp_path, SMALL.replace(old, new))
+    r = cli("sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1")
+    assert r.returncode == 2, r.stderr
+    assert f"error: {spec}: {message}" in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "out").exists()
+
+
+def test_unreachable_scheduler_is_a_located_error_and_writes_nothing(tmp_path, cli):
+    r = cli("sweep", str(_spec(tmp_path)), "--out", str(tmp_path / "out"), "--scheduler", "tcp://127.0.0.1:9")
+    assert r.returncode == 2
+    assert "error: argument --scheduler: no Dask scheduler answers at 'tcp://127.0.0.1:9' within 5 s" in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_refuses_a_folder_of_another_spec_then_force_replaces(tmp_path, cli):
+    out = tmp_path / "out"
+    assert cli("sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "1", "--limit", "1", "--no-report").returncode == 0
+    other = _spec(tmp_path, SMALL.replace("seed = 3", "seed = 9"), "other.toml")
+    r = cli("sweep", str(other), "--out", str(out), "--workers", "1", "--no-report")
+    assert r.returncode == 2 and f"error: argument --out: '{out}' holds results of a different spec" in r.stderr
+    r = cli("sweep", str(other), "--out", str(out), "--workers", "1", "--no-report", "--force")
+    assert r.returncode == 0 and "6 ok, 0 failed" in r.stdout

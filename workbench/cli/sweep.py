@@ -1,0 +1,65 @@
+"""``workbench sweep``: run a sweep spec on Dask, with a progress bar, then write its report."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from workbench.cli import cli
+
+
+@cli.command()
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
+              help="Output folder (default runs/sweeps/<spec name>). An interrupted sweep resumes there.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Submit to an existing Dask scheduler, e.g. tcp://host:8786 (default: a local cluster).")
+@click.option("--workers", type=int, default=None, help="Local worker processes (default: one per core); 1 runs in-process.")
+@click.option("--force", is_flag=True, help="Replace results of a different spec in the output folder.")
+@click.option("--limit", type=int, default=None, help="Run at most this many of the remaining runs (a quick look).")
+@click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
+              help="Run these controllers instead of the spec's (repeatable).")
+@click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv",
+              help="Result files: tidy CSVs (default) or Parquet parts for large sweeps (needs pyarrow).")
+@click.option("--report/--no-report", default=True, help="Write the sweep report (figures and tables) afterwards.")
+@click.option("--report-only", is_flag=True, help="Only (re)write the report of the output folder, from its CSVs.")
+def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, limit: int | None,
+          controllers: tuple[str, ...], fmt: str, report: bool, report_only: bool) -> None:
+    """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster."""
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from workbench.sweep.engine import run_sweep
+    from workbench.sweep.spec import read_spec
+
+    folder = out or Path("runs") / "sweeps" / read_spec(spec).spec.name
+    if not report_only:
+        console = Console(stderr=True)
+        bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[counts]}"),
+                       TimeElapsedColumn(), TextColumn("left ~{task.fields[eta]}"), console=console, transient=False)
+        job = bar.add_task("sweep", total=None, counts="", eta="?")
+
+        def show(p: object) -> None:
+            if not bar.live.is_started:
+                bar.start()
+            eta = getattr(p, "eta_s")
+            bar.update(job, total=getattr(p, "total"), completed=getattr(p, "ok") + getattr(p, "failed"),
+                       counts=f"ok {getattr(p, 'ok')}  failed {getattr(p, 'failed')}  remaining {getattr(p, 'remaining')}",
+                       eta=f"{eta:.0f} s" if eta == eta else "?")
+
+        try:
+            summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
+                                controllers=list(controllers) or None, fmt=fmt, progress=show,
+                                command=" ".join(["workbench", *sys.argv[1:]]))
+        finally:
+            bar.stop()
+        click.echo(f"{summary.ok} ok, {summary.failed} failed, {summary.skipped} already done, "
+                   f"{summary.tasks - summary.skipped - summary.ok - summary.failed} not run; {summary.wall_s:.1f} s "
+                   f"on {summary.mode}; results in {summary.out}")
+    if report or report_only:
+        from workbench.sweep.report import write_report
+
+        for path in write_report(folder):
+            click.echo(f"wrote {path}")
