@@ -20,7 +20,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from workbench.fuzzy.definition import RuleBase
-from workbench.fuzzy.inference import System, compile_systems, evaluate
+from workbench.fuzzy.inference import System, compile_systems, evaluate, evaluate_many
 
 #: largest table (grid points) built for one system.
 MAX_TABLE_POINTS = 45_000
@@ -51,8 +51,7 @@ def build_table(system: System, refinement: int) -> Table | None:
     if math.prod(len(a) for a in axes) > MAX_TABLE_POINTS:
         return None
     mesh = np.meshgrid(*axes, indexing="ij")
-    flat = [m.ravel() for m in mesh]
-    values = [evaluate(system, [f[k] for f in flat])[0] for k in range(flat[0].size)]
+    values = evaluate_many(system, [m.ravel() for m in mesh]).tolist()
     table = Table(tuple(float(a[0]) for a in axes), tuple(float(a[1] - a[0]) for a in axes),
                   tuple(len(a) for a in axes), values, 0.0)
     table.error_bound = _bound(system, table, axes)
@@ -69,13 +68,12 @@ def _bound(system: System, table: Table, axes: list[np.ndarray]) -> float:
         i = rng.integers(0, len(axes[0]) - 1, k)
         j = rng.integers(0, len(axes[1]) - 1, k)
         points = [(axes[0][i] + axes[0][i + 1]) / 2.0, (axes[1][j] + axes[1][j + 1]) / 2.0]
+    exact = evaluate_many(system, points)
     worst = 0.0
     for k in range(points[0].size):
-        x = [float(p[k]) for p in points]
-        exact = evaluate(system, x)[0]
-        approx = lookup(table, x)
-        if math.isfinite(exact) and math.isfinite(approx):
-            worst = max(worst, abs(exact - approx))
+        approx = lookup(table, [float(p[k]) for p in points])
+        if math.isfinite(exact[k]) and math.isfinite(approx):
+            worst = max(worst, abs(float(exact[k]) - approx))
     return worst
 
 

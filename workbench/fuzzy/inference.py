@@ -238,3 +238,64 @@ def evaluate(system: System, values: Sequence[float]) -> tuple[float, np.ndarray
     if not np.any(agg > 0):
         return float("nan"), acts
     return DEFUZZIFIERS[system.defuzzification](grid, agg), acts
+
+
+def evaluate_many(system: System, points: Sequence[np.ndarray], chunk: int = 1024) -> np.ndarray:
+    """Crisp outputs at many points (NaN where no rule fired), vectorised for centroid.
+
+    Same arithmetic as :func:`evaluate`: the upsampled universe is built per point as the sorted
+    union of the universe and the cut crossings, padded with repeats of the first universe point
+    (a repeated point is a zero-width segment, which adds nothing to a centroid). Other
+    defuzzifiers fall back to :func:`evaluate` point by point.
+    """
+    pts = [np.asarray(p, dtype=float).ravel() for p in points]
+    m = pts[0].size
+    if system.defuzzification != "centroid":
+        return np.array([evaluate(system, [p[k] for p in pts])[0] for k in range(m)])
+    out = np.empty(m)
+    for s in range(0, m, chunk):
+        out[s:s + chunk] = _centroid_chunk(system, [p[s:s + chunk] for p in pts])
+    return out
+
+
+def _centroid_chunk(system: System, pts: list[np.ndarray]) -> np.ndarray:
+    acts = activations(system, fuzzify(system, pts))          # (rules, P)
+    x, n = system.out_universe, len(system.out_universe)
+    rows = sorted({r.term for r in system.rules})
+    cut = {}
+    for rule, a in zip(system.rules, acts):
+        cut[rule.term] = a if rule.term not in cut else system.accumulate(a, cut[rule.term])
+    P = acts.shape[1]
+    cand = [np.broadcast_to(x, (P, n))]
+    many = np.zeros(P, dtype=bool)
+    for t in rows:
+        mf, c = system.out_mf[t], cut[t][:, None]
+        above = np.where(c == 0.0, mf[None, :] > 0.0, mf[None, :] >= c)
+        d = np.diff(above, axis=1)
+        many |= d.sum(axis=1) > 2          # every shape is unimodal: at most two crossings
+        has = d.any(axis=1)
+        for i in (d.argmax(axis=1), n - 2 - d[:, ::-1].argmax(axis=1)):
+            den = mf[i + 1] - mf[i]
+            xc = x[i] + (cut[t] - mf[i]) * (x[i + 1] - x[i]) / np.where(den != 0.0, den, 1.0)
+            cand.append(np.where(has, xc, x[0])[:, None])
+    grid = np.sort(np.concatenate(cand, axis=1), axis=1)       # (P, G)
+    j = np.clip(np.searchsorted(x, grid.ravel(), side="right") - 1, 0, n - 2).reshape(grid.shape)
+    w = (grid - x[j]) / (x[j + 1] - x[j])
+    agg = np.zeros_like(grid)
+    for t in rows:
+        mf, c = system.out_mf[t], cut[t][:, None]
+        up = mf[j] + (mf[j + 1] - mf[j]) * w
+        agg = np.maximum(agg, c * up if system.implication == "product" else np.minimum(c, up))
+    dx = np.diff(grid, axis=1)
+    y1, y2 = agg[:, :-1], agg[:, 1:]
+    ssum = y1 + y2
+    area = 0.5 * dx * ssum
+    ok = (ssum > 0) & (dx > 0)
+    moment = np.where(ok, grid[:, :-1] + dx * (2.0 * y2 + y1) / (3.0 * np.where(ok, ssum, 1.0)), 0.0)
+    total = area.sum(axis=1)
+    value = (moment * area).sum(axis=1) / np.maximum(total, np.finfo(float).eps)
+    fired = np.any(acts > 0, axis=0) & np.any(agg > 0, axis=1)
+    value = np.where(fired, value, np.nan)
+    for k in np.nonzero(many)[0]:
+        value[k] = evaluate(system, [p[k] for p in pts])[0]
+    return value

@@ -15,7 +15,7 @@ import numpy as np
 
 from workbench.errors import InputError, Problem, did_you_mean
 from workbench.fuzzy.definition import RuleBase, dumps, load
-from workbench.fuzzy.inference import aggregate, compile_systems, cuts, evaluate
+from workbench.fuzzy.inference import aggregate, compile_systems, cuts, evaluate, evaluate_many
 from workbench.fuzzy.membership import sample, universe
 
 
@@ -129,7 +129,7 @@ def figure_data(rb: RuleBase, at: Mapping[str, float] | None = None, points: int
         if n in (1, 2):
             axes = [np.linspace(u[0], u[-1], points if n == 1 else 61) for u in system.in_universe]
             mesh = np.meshgrid(*axes, indexing="ij")
-            vals = np.array([evaluate(system, [m.flat[k] for m in mesh])[0] for k in range(mesh[0].size)]).reshape(mesh[0].shape)
+            vals = evaluate_many(system, [m.ravel() for m in mesh]).reshape(mesh[0].shape)
             data.curves.append({"output": system.output, "inputs": system.inputs, "axes": axes, "values": vals,
                                 "unit": rb.outputs[system.output].unit})
         if n == 2:
