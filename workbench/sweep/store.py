@@ -90,7 +90,10 @@ class Store:
             "spec": str(spec.path), "spec_sha256": spec.sha256, "spec_key": self.plan.key, "format": self.fmt,
             "name": spec.spec.name, "controllers": self.plan.controllers, "tasks": len(self.plan.tasks),
             "seed": spec.spec.seed, "command": command, "versions": library_versions(), "platform": platform_info(),
-            "columns": self.columns}, indent=2, sort_keys=True) + "\n")
+            "columns": self.columns, "description": spec.spec.description, "notes": spec.spec.notes,
+            "axes": [{"column": a.column, "location": a.location, "random": a.random} for a in spec.spec.axes],
+            "samples": spec.spec.samples, "report": spec.spec.report.model_dump(mode="json")},
+            indent=2, sort_keys=True) + "\n")
         return self._done() if self.fmt == "csv" else self._done_parquet()
 
     def _done(self) -> set[str]:

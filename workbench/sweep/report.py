@@ -1,0 +1,106 @@
+"""The sweep report: tables and figures computed from a sweep folder's ``runs.csv`` and
+``sweep.json`` only, so any sweep folder can be re-reported without simulating again.
+
+``[report] kind`` in the spec chooses the figure: ``line`` (each metric against the swept value
+``x``, median and interquartile band over the samples, one line per group; optionally each
+controller's median compute time marked on a Ts axis, and labelled reference values such as
+the paper's) or ``box`` (distributions per group). Writes ``report.md``, ``summary.csv`` and
+PNG figures into the folder.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import InputError, Problem
+from workbench.files import write_atomic, write_text_atomic
+from workbench.sweep.store import MANIFEST
+
+
+def _markdown(df: Any, floatfmt: str = ".4g") -> str:
+    """A DataFrame as a Markdown table (no extra dependency)."""
+    cols = [str(c) for c in df.columns]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for row in df.itertuples(index=False):
+        lines.append("| " + " | ".join(format(v, floatfmt) if isinstance(v, float) else str(v) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def _summary(runs: Any, by: list[str], metrics: list[str]) -> Any:
+    import pandas as pd
+
+    rows = []
+    for key, g in runs.groupby(by, observed=True, sort=True, dropna=False) if by else [("all", runs)]:
+        key = key if isinstance(key, tuple) else (key,)
+        row: dict[str, Any] = dict(zip(by or ["group"], key))
+        ok = g[g["status"] == "ok"]
+        row["runs"], row["failed"] = len(g), int((g["status"] != "ok").sum())
+        for m in metrics:
+            v = ok[m].dropna()
+            row[f"{m} median"] = float(v.median()) if len(v) else float("nan")
+            row[f"{m} q25"] = float(v.quantile(0.25)) if len(v) else float("nan")
+            row[f"{m} q75"] = float(v.quantile(0.75)) if len(v) else float("nan")
+            if len(v) < len(ok):
+                row[f"{m} NaN"] = len(ok) - len(v)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_report(folder: str | Path) -> list[Path]:
+    """Write the report of the sweep in ``folder``; returns the files written."""
+    import pandas as pd
+
+    from workbench.report.sweep_plots import figure_boxes, figure_lines
+
+    folder = Path(folder)
+    if not (folder / MANIFEST).exists() or not (folder / "runs.csv").exists():
+        raise InputError(Problem(str(folder), "", f"not a sweep folder (needs {MANIFEST} and runs.csv)"))
+    man = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    rep = man["report"]
+    runs = pd.read_csv(folder / "runs.csv", dtype={"error": "string"})
+    ok = runs[runs["status"] == "ok"]
+    grid = [a["column"] for a in man["axes"] if not a["random"]]
+    group = [g for g in rep["group"] if g in runs.columns]
+    metrics = [m for m in rep["metrics"] if m in runs.columns]
+    title = rep["title"] or man["name"]
+    written: list[Path] = []
+    lines = [f"# Sweep report: {man['name']}", "", man.get("description", ""), "",
+             f"Spec `{man['spec']}` (sha256 {man['spec_sha256'][:12]}), seed {man['seed']}, "
+             f"{len(runs)} of {man['tasks']} runs present ({len(ok)} ok, {len(runs) - len(ok)} failed).", ""]
+    if man.get("notes"):
+        lines += [man["notes"], ""]
+    if rep["kind"] == "line" and len(ok):
+        x = rep["x"] or (grid[0] if grid else "")
+        if x not in runs.columns:
+            raise InputError(Problem(man["spec"], "report.x", f"'{x}' is not a column of runs.csv"))
+        by = group + [g for g in grid if g != x and g not in group]
+        marks = {}
+        if rep["mark_compute_time"]:
+            ct = ok.groupby("controller", observed=True)["compute_time_median_s"].median()
+            marks = {f"{c} median compute time {v * 1e3:.2g} ms": float(v) for c, v in ct.items()}
+        fig = figure_lines(ok, x, metrics, by, title, marks, rep["reference_values"], rep["log_x"])
+        table = _summary(runs, by + [x], metrics)
+    elif rep["kind"] == "box" and len(ok):
+        by = group + grid
+        fig = figure_boxes(ok, metrics, by, title)
+        table = _summary(runs, by, metrics)
+    else:
+        fig, table = None, _summary(runs, group, metrics)
+    if fig is not None:
+        png = folder / f"{man['name']}.png"
+        write_atomic(png, lambda fh: fig.savefig(fh, format="png", dpi=120), mode="wb")
+        written.append(png)
+        lines += [f"![{title}]({png.name})", ""]
+    csv = folder / "summary.csv"
+    write_atomic(csv, lambda fh: table.to_csv(fh, index=False, float_format="%.6g"))
+    written.append(csv)
+    lines += ["## Summary", "", _markdown(table), ""]
+    failed = runs[runs["status"] != "ok"]
+    if len(failed):
+        first = failed.groupby("controller", observed=True)["error"].first().reset_index()
+        lines += ["## Failed runs (first error per controller)", "", _markdown(first), ""]
+    md = folder / "report.md"
+    write_text_atomic(md, "\n".join(lines))
+    return [md, *written]
