@@ -15,6 +15,9 @@ what this module does about each, without patching the library:
 - inputs outside the universe are clipped silently: the caller records it (see ``outside``);
 - NumPy 2.4's DeprecationWarning inside ``compute()`` (``np.maximum`` with a positional ``out``)
   is suppressed locally around the call only; the values are unchanged by it;
+- per-simulation state lives in class-level dictionaries and is flushed every 1000 runs (then
+  the firing strengths read after ``compute()`` are gone): the engine resets its simulation after
+  reading each result, so memory stays bounded and every read is complete;
 - rule labels are deterministic (``rule_<n>`` or the user's), never ``id(rule)``.
 """
 
@@ -113,7 +116,8 @@ class SkfuzzyEngine:
         for output in rb.outputs:
             rules = skfuzzy_rules(rb, output)
             system = ordered_control_system(rules)
-            sim = ctrl.ControlSystemSimulation(system)
+            # flush ourselves after every call (reset below) so state cannot pile up or vanish mid-read
+            sim = ctrl.ControlSystemSimulation(system, flush_after_run=2**62)
             inputs = [a.label for a in system.antecedents]
             weights = [float(r.consequent[0].weight) for r in rules]
             self._parts.append((output, sim, inputs, rules, weights))
@@ -135,5 +139,6 @@ class SkfuzzyEngine:
             acts = {r.label: float(np.asarray(r.aggregate_firing[sim])) * w for r, w in zip(rules, weights)}
             fired = any(a > 0 for a in acts.values())
             value = float(sim.output[output]) if fired and output in sim.output else float("nan")
+            sim.reset()
             out[output] = (value, acts)
         return out
