@@ -21,6 +21,9 @@ from workbench.bench import Figure
 
 SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml"
 HORIZONS = (4, 8, 16, 32)
+#: Steps timed with control.optimal per h (it takes ~0.1 s at h = 4 and ~20 s at h = 32).
+OPTIMAL_SAMPLES = {4: 6, 8: 4, 16: 2, 32: 1}
+OPTIMAL_SAMPLES_QUICK = {4: 2}
 
 
 def _per_step_median(step: Callable[[int], Any], ks: list[int], passes: int) -> float:
@@ -80,8 +83,9 @@ def suite(quick: bool) -> list[Figure]:
                    f"h sample_system calls per step, same closed form; {built / closed[h]:.0f}x the fast path"),
             Figure(f"mpc_qp_step_h{h}", qp_time * 1e6, "µs", "", None, "OSQP, warm-started, constraints of Eqs. 9–10 inside"),
         ]
-        if h in ((4,) if quick else (4, 8, 16)):
-            ks_opt = ks_pc[:2] if quick else ks_pc[::6]
+        samples = OPTIMAL_SAMPLES_QUICK.get(h, 0) if quick else OPTIMAL_SAMPLES[h]
+        if samples:
+            ks_opt = ks_pc[::max(1, len(ks_pc) // samples)][:samples]
 
             def with_optimal(k: int) -> float:
                 a, b = mpc.model(k)
@@ -89,7 +93,8 @@ def suite(quick: bool) -> list[Figure]:
 
             opt_time = _per_step_median(with_optimal, ks_opt, 1)
             figures.append(Figure(f"mpc_step_control_optimal_h{h}", opt_time * 1e3, "ms", "", None,
-                                  f"control.optimal.solve_ocp (SLSQP) on the same problem; {opt_time / closed[h]:.0f}x the closed form"))
+                                  f"control.optimal.solve_ocp (SLSQP) on the same problem, median of {len(ks_opt)} step(s); "
+                                  f"{opt_time / closed[h]:.0f}x the closed form"))
     hs = np.array(HORIZONS, dtype=float)
     exponent = float(np.polyfit(np.log(hs), np.log([closed[h] for h in HORIZONS]), 1)[0])
     figures.append(Figure("mpc_closed_form_h_exponent", exponent, "1", "<= 2 (no worse than quadratic)", exponent <= 2.0,
