@@ -79,7 +79,8 @@ def write_report(folder: str | Path) -> list[Path]:
         marks = {}
         if rep["mark_compute_time"]:
             ct = ok.groupby("controller", observed=True)["compute_time_median_s"].median()
-            marks = {f"{c} median compute time {v * 1e3:.2g} ms": float(v) for c, v in ct.items()}
+            marks = {f"{c}: measured median compute time {v * 1e6:.3g} µs": float(v) for c, v in ct.items()}
+        marks.update(rep.get("x_marks", {}))
         fig = figure_lines(ok, x, metrics, by, title, marks, rep["reference_values"], rep["log_x"])
         table = _summary(runs, by + [x], metrics)
     elif rep["kind"] == "box" and len(ok):

@@ -78,6 +78,7 @@ class ReportSpec(Definition):
     log_x: bool = Field(False, description="logarithmic x axis")
     mark_compute_time: bool = Field(False, description="mark each controller's median compute time on the x axis [s]")
     reference_values: dict[str, float] = Field({}, description="labelled horizontal lines, e.g. paper values")
+    x_marks: dict[str, float] = Field({}, description="labelled vertical lines on the x axis, e.g. the paper's compute times")
     title: str = ""
 
 
