@@ -3,7 +3,7 @@
 Import maps MATLAB's parameter order to ours (gaussmf [sigma c] → [c sigma], gauss2mf
 [s1 c1 s2 c2] → [c1 s1 c2 s2], sigmf [a c] → [c a]) and binds variables by name: an input
 named like a controller signal (range_error, heading_error, e1, e2, e3, v_ref, omega_ref) reads
-it; an output named ``v`` or ``omega`` drives that command. What ``.fis`` cannot hold (units,
+it; an output named ``v`` or ``omega`` drives that command, ``dv`` or ``domega`` corrects it. What ``.fis`` cannot hold (units,
 descriptions, correction mode, defaults, resolution, no-rule-fired policy) takes our defaults on
 import and is dropped on export.
 """
@@ -28,6 +28,9 @@ METHODS = {  # (fis key, our key, fis name → our name)
     "AggMethod": ("aggregation", {"max": "max", "sum": "sum", "probor": "probabilistic_sum"}),
     "DefuzzMethod": ("defuzzification", {m: m for m in ("centroid", "bisector", "mom", "som", "lom")}),
 }
+#: output name → (command, mode) on import.
+OUTPUT_NAMES = {"v": ("v", "command"), "omega": ("omega", "command"), "dv": ("v", "correction"),
+                "domega": ("omega", "correction")}
 _SECTION = re.compile(r"^\[(\w+)\]\s*$")
 _MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]\s*$")
 _RULE = re.compile(r"^([-\d.\s]+),([-\d.\s]+)\(([-\d.eE+\s]+)\)\s*:\s*(\d+)\s*$")
@@ -125,10 +128,10 @@ def loads_fis(text: str, source: str = "fis") -> RuleBase:
                 var["signal"] = name
                 data["inputs"][name] = var
             else:
-                if name not in ("v", "omega"):
-                    problems.append(Problem(source, f"[{sec}] Name", f"output '{name}' must be named 'v' or 'omega' "
-                                                                     "(the command it drives)"))
-                var["command"] = name
+                if name not in OUTPUT_NAMES:
+                    problems.append(Problem(source, f"[{sec}] Name", f"output '{name}' must be named v, omega (the "
+                                                                     "command) or dv, domega (a correction of it)"))
+                var["command"], var["mode"] = OUTPUT_NAMES.get(name, ("v", "command"))
                 data["outputs"][name] = var
             names[kind].append(name)
     if "Rules" not in secs:
