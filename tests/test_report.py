@@ -75,8 +75,9 @@ def test_report_writes_csvs_tables_figures_markdown_html_and_manifest(spec, tmp_
     assert {"steps.csv", "runs.csv", "report.md", "report.html", "manifest.json",
             "tables/paper_table4.csv", "tables/metrics.csv", "tables/timing.csv"} <= names
     for scn in ("paper", "line"):
-        for fig in ("paths", "errors", "commands", "compute_time"):
-            assert f"figures/{fig}_{scn}.png" in names and f"figures/{fig}_{scn}.svg" in names
+        figs = [f"errors_{scn}", f"compute_time_{scn}"] + [f"{k}_{scn}_{c}" for k in ("path", "commands") for c in ("kanayama", "samson")]
+        for fig in figs:
+            assert f"figures/{fig}.png" in names and f"figures/{fig}.svg" in names
     runs = pd.read_csv(out / "runs.csv")
     assert len(runs) == 4 and set(runs["controller"]) == {"kanayama", "samson"}
     t4 = pd.read_csv(out / "tables" / "paper_table4.csv")
@@ -87,7 +88,7 @@ def test_report_writes_csvs_tables_figures_markdown_html_and_manifest(spec, tmp_
     for heading in ("Table 4", "All metrics", "Processing time", "Paper versus workbench", "Runs"):
         assert f"## {heading}" in md
     html = (out / "report.html").read_text()
-    assert html.count('src="data:image/png;base64,') == 8
+    assert html.count('src="data:image/png;base64,') == 12
     assert not re.search(r'src="(?!data:)', html)                 # nothing to fetch: opens from disk
     manifest = json.loads((out / "manifest.json").read_text())
     assert set(manifest["inputs"]) == {str(spec), str((spec.parent / "paper.toml").resolve()), str((spec.parent / "line.toml").resolve())}
@@ -106,6 +107,9 @@ def test_rerun_reuses_unchanged_runs_and_recomputes_changed_ones(spec, tmp_path)
     assert sorted(third.reused) == ["kanayama@paper", "samson@paper"]
     md = (out / "report.md").read_text()
     assert md.count("reused from the previous report") == 2
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert "path_paper_kanayama" in manifest["artifacts_reused"]          # figures of unchanged runs are copied
+    assert "path_line_kanayama" not in manifest["artifacts_reused"]
     steps = pd.read_csv(out / "steps.csv")
     assert steps[steps.scenario == "line"].groupby("controller")["t"].max().tolist() == [6.0, 6.0]
 
@@ -178,7 +182,7 @@ def test_html_report_renders_in_headless_chromium(built, tmp_path):
         text = page.inner_text("body")
         page.screenshot(path=str(out / "screenshot.png"), full_page=False)
         browser.close()
-    assert len(loaded) == 8 and all(loaded)
+    assert len(loaded) == 12 and all(loaded)
     assert "Paper versus workbench" in text and len(text) > 2000
     from PIL import Image
 

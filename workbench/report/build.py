@@ -43,12 +43,13 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     spec = load_spec(spec_path)
     out = Path(out) if out is not None else default_out(spec)
     check_writable_dir(out)
-    planned = runs_mod.plan(spec)
-    runs_df, steps_df = runs_mod.execute(planned, out, progress)
+    the_plan = runs_mod.plan(spec, out)
+    planned = the_plan.runs
+    runs_df, steps_df = runs_mod.execute(the_plan, progress)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        files = write_report(tmp, spec, planned, runs_df, steps_df, progress)
+        files = write_report(tmp, spec, planned, runs_df, steps_df, progress, out if out.is_dir() else None)
         _swap(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -71,20 +72,25 @@ def _swap(tmp: Path, out: Path) -> None:
 
 
 def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: Any, steps_df: Any,
-                 progress: Callable[[str], None] | None) -> list[str]:
-    """Write every file of the report into ``folder``; returns their names."""
+                 progress: Callable[[str], None] | None, previous: Path | None = None) -> list[str]:
+    """Write every file of the report into ``folder`` (reusing unchanged figures of the report in
+    ``previous``); returns their names."""
     from workbench.report import document
+    from workbench.report.artifacts import Artifacts
     from workbench.results import _write_csv
 
     _write_csv(steps_df, folder / "steps.csv")
     _write_csv(runs_df, folder / "runs.csv")
     if progress:
         progress("tables and figures")
-    sections = document.sections(folder, spec, planned, runs_df, steps_df)
+    art = Artifacts(folder, previous)
+    sections = document.sections(folder, spec, planned, runs_df, steps_df, art)
     md = document.markdown_report(spec, planned, sections)
     write_text_atomic(folder / "report.md", md)
     write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title))
-    write_text_atomic(folder / "manifest.json", json.dumps(manifest(spec, planned), indent=2, sort_keys=True, default=str) + "\n")
+    write_text_atomic(folder / "manifest.json",
+                      json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": art.reused},
+                                 indent=2, sort_keys=True, default=str) + "\n")
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
 
 

@@ -13,6 +13,8 @@ from workbench.files import write_atomic
 from workbench.report import figures as F
 from workbench.report import tables as T
 from workbench.report.narrative import paper_versus_workbench
+from workbench.report import extras
+from workbench.report.artifacts import Artifacts
 from workbench.report.spec import LoadedSpec
 
 Section = tuple[str, str]
@@ -22,18 +24,23 @@ def _csv(df: Any, path: Path) -> None:
     write_atomic(path, lambda fh: df.to_csv(fh, index=False, float_format="%.10g"))
 
 
-def _img(name: str, alt: str) -> str:
-    return f"![{alt}](figures/{name}.png)"
+def _img(path: str, alt: str) -> str:
+    return f"![{alt}]({path})"
 
 
-def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any) -> list[Section]:
-    """Write tables and figures into ``folder`` and return the report's sections."""
+def _pngs(files: list[str], alt: str) -> list[str]:
+    return [_img(f, alt) for f in files if f.endswith(".png")]
+
+
+def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts) -> list[Section]:
+    """Write tables and figures into ``folder`` (reusing unchanged figures through ``art``) and
+    return the report's sections."""
     rep = spec.spec.report
-    figdir, tabdir = folder / "figures", folder / "tables"
+    tabdir = folder / "tables"
     tabdir.mkdir(parents=True, exist_ok=True)
     out: list[Section] = []
     scenarios = list(dict.fromkeys(r.scenario.name for r in planned))
-    paper_scn = spec.spec.paper.notes and scenarios[0] or scenarios[0]
+    paper_scn = spec.spec.paper.scenario or scenarios[0]
     by_name = {r.scenario.name: r.scenario for r in planned}
 
     if "paper_table4" in rep.tables and spec.spec.paper.table4:
@@ -42,7 +49,7 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
         out.append(("Table 4: the paper beside the workbench",
                     f"Scenario `{paper_scn}`. The paper's 'error quantity' is not defined in its text; ours is "
                     "`total_error` = Σ_k e(k), the sum over all samples of the Euclidean distance between robot and "
-                    "reference point [m] (301 samples at Ts = 0.1 s).\n\n" + T.markdown(t4)))
+                    "reference point [m] (here 301 samples at Ts = 0.1 s).\n\n" + T.markdown(t4)))
     if "metrics" in rep.tables:
         mt = T.metric_table(runs, rep.metrics)
         _csv(mt, tabdir / "metrics.csv")
@@ -56,38 +63,46 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
 
     for name in scenarios:
         sc = by_name[name].scenario
+        mine = [r for r in planned if r.scenario.name == name]
         part = steps[steps["scenario"].astype(str) == name]
+        runs_of = {r.label: part[part["controller"].astype(str) == r.label] for r in mine}
+        all_keys = [r.key for r in mine] + [r.label for r in mine]
         lines = [f"{sc.description or name}. Trajectory: {sc.trajectory.describe()} "
                  f"(direction `{sc.trajectory.direction}`); Ts = {sc.simulation.ts:g} s, {sc.simulation.duration:g} s; "
                  f"start pose {tuple(sc.initial.pose)}; S_max = {sc.robot.s_max:g} m/s, Ω_max = {sc.robot.omega_max:g} rad/s, "
                  f"β_max = {sc.robot.max_wheel_acceleration:g} m/s²."]
-        if "paths" in rep.figures:
-            F.save(F.figure_paths(part, name), figdir, f"paths_{name}")
-            lines.append(_img(f"paths_{name}", f"paths on {name}"))
         if "errors" in rep.figures:
-            F.save(F.figure_errors(part, name), figdir, f"errors_{name}")
-            lines.append(_img(f"errors_{name}", f"position error on {name}"))
-        if "commands" in rep.figures:
-            F.save(F.figure_commands(part, name, sc.robot.s_max, sc.robot.omega_max), figdir, f"commands_{name}")
-            lines.append(_img(f"commands_{name}", f"commands on {name}"))
+            files = art.make(f"errors_{name}", art.key("errors", all_keys),
+                             lambda: F.save(F.figure_errors(part, name), folder, f"errors_{name}"))
+            lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
-            F.save(F.figure_compute_time(part, name, sc.simulation.ts), figdir, f"compute_time_{name}")
-            lines.append(_img(f"compute_time_{name}", f"compute time on {name}"))
+            files = art.make(f"compute_time_{name}", art.key("compute_time", all_keys),
+                             lambda: F.save(F.figure_compute_time(part, name, sc.simulation.ts), folder, f"compute_time_{name}"))
+            lines += _pngs(files, f"compute time on {name}")
+        for r in mine:
+            run = runs_of[r.label]
+            if "paths" in rep.figures:
+                files = art.make(f"path_{name}_{r.label}", art.key("path", r.key, r.label),
+                                 lambda: F.save(F.figure_path(run, r.label, name), folder, f"path_{name}_{r.label}"))
+                lines += _pngs(files, f"path of {r.label} on {name}")
+            if "commands" in rep.figures:
+                files = art.make(f"commands_{name}_{r.label}", art.key("commands", r.key, r.label),
+                                 lambda: F.save(F.figure_commands(run, r.label, name, sc.robot.s_max, sc.robot.omega_max),
+                                                folder, f"commands_{name}_{r.label}"))
+                lines += _pngs(files, f"commands of {r.label} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    from workbench.report import extras
-
-    out.extend(extras.fuzzy_sections(spec, planned, figdir, rep.figures))
+    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art))
     if "stability" in rep.figures:
-        out.extend(extras.stability_sections(spec, planned, figdir, tabdir))
+        out.extend(extras.stability_sections(spec, planned, folder, art))
 
     notes = {n: by_name[n].scenario.notes for n in scenarios}
     out.append(("Paper versus workbench", paper_versus_workbench(runs, spec.spec.paper, paper_scn, rep.metrics, notes)))
     runs_lines = ["| controller | scenario | run key | status |", "|---|---|---|---|"]
     runs_lines += [f"| {r.label} | {r.scenario.name} | `{r.key}` | {'reused from the previous report' if r.reused else 'computed'} |"
                    for r in planned]
-    out.append(("Runs", "Each run is keyed by the hash of everything that determines it; unchanged runs are reused.\n\n"
-                + "\n".join(runs_lines)))
+    out.append(("Runs", "Each run is keyed by the hash of everything that determines it; unchanged runs (and the "
+                "figures drawn from them) are copied from the previous report instead of recomputed.\n\n" + "\n".join(runs_lines)))
     return out
 
 
@@ -126,7 +141,7 @@ def html_report(md: str, folder: Path, title: str) -> str:
         data = base64.b64encode(path.read_bytes()).decode("ascii")
         return f'src="data:image/png;base64,{data}"'
 
-    body = re.sub(r'src="(figures/[^"]+\.png)"', embed, body)
+    body = re.sub(r'src="([^":]+\.png)"', embed, body)
     body = re.sub(r"<h2>([^<]+)</h2>", lambda m: f'<h2 id="{_anchor(html.unescape(m.group(1)))}">{m.group(1)}</h2>', body)
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n{body}\n</body></html>\n")

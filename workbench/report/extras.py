@@ -1,5 +1,6 @@
 """Report sections that come from other modules: fuzzy membership functions and control
-surfaces (paper Figs. 5–8), and the stability analysis of the controllers."""
+curves/surfaces (paper Figs. 5–8, from :mod:`workbench.fuzzy.inspection`), and the frozen-time
+stability analysis of each controller along each scenario (from :mod:`workbench.stability`)."""
 
 from __future__ import annotations
 
@@ -9,11 +10,73 @@ from typing import Any
 Section = tuple[str, str]
 
 
-def fuzzy_sections(spec: Any, planned: list[Any], figdir: Path, wanted: list[str]) -> list[Section]:
+def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any) -> list[Section]:
     """Membership-function and control-surface figures of every rule base in the report."""
-    return []
+    if "membership" not in wanted and "control_surfaces" not in wanted:
+        return []
+    from workbench.files import sha256_file
+    from workbench.fuzzy.definition import load
+    from workbench.fuzzy.inspection import figure_data
+    from workbench.report.fuzzy_plots import write_figures
+
+    paths = list(dict.fromkeys(r.options["rulebase"] for r in planned if r.spec.type == "fuzzy" and "rulebase" in r.options))
+    out: list[Section] = []
+    for path in paths:
+        rb = load(path)
+
+        def draw() -> list[str]:
+            data = figure_data(rb)
+            if "membership" not in wanted:
+                data.variables = []
+            if "control_surfaces" not in wanted:
+                data.curves, data.matrices = [], []
+            data.firing = []
+            return [str(p.relative_to(folder)) for p in write_figures(data, folder / "figures")]
+
+        files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
+        lines = [f"Rule base `{Path(path).name}` ({rb.name}): {rb.description.strip()}",
+                 "The paper's membership-function figures are not available: these shapes are ours (see the "
+                 "comments in the rule-base file for the criteria that chose them)."]
+        lines += [f"![{Path(f).stem}]({f})" for f in files if f.endswith(".png")]
+        out.append((f"Fuzzy rule base `{Path(path).stem}`: membership functions and control curves", "\n\n".join(lines)))
+    return out
 
 
-def stability_sections(spec: Any, planned: list[Any], figdir: Path, tabdir: Path) -> list[Section]:
-    """Frozen-time closed-loop spectral radius along each scenario, per controller."""
-    return []
+def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) -> list[Section]:
+    """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario."""
+    import numpy as np
+
+    from workbench.report.runs import build
+    from workbench.report.stability_plots import read_table, stability_figure
+
+    lines = ["Frozen-time closed loop A(k) − B·K(k) of the linearised error model (Eq. 25) at every step along "
+             "the reference: the MPC's own gain, and for the other controllers a numerical linearisation of their law. "
+             "Spectral radius ≥ 1 marks a step where the frozen loop is not contracting; shaded spans are where "
+             "(A(k), B) loses controllability (v_r = ω_r = 0, e.g. at Eq. 30's cusps)."]
+    rows = ["| scenario | controller | steps with ρ ≥ 1 | max ρ | steps not controllable |", "|---|---|---|---|---|"]
+    seen: set[tuple[str, str]] = set()
+    for r in planned:
+        if r.spec.type in ("fuzzy",) and r.options.get("engine") == "skfuzzy":
+            continue  # same law as the fast engine; analysed once
+        key = (r.scenario.name, r.spec.type + str(sorted(r.options.items())))
+        if key in seen:
+            continue
+        seen.add(key)
+        sc = r.scenario.scenario
+        name = f"stability_{r.label}_{r.scenario.name}"
+        csv, png = f"tables/{name}.csv", f"figures/{name}.png"
+
+        def draw(r: Any = r, sc: Any = sc, name: str = name, csv: str = csv, png: str = png) -> list[str]:
+            from workbench.stability import analyse, write_csv   # python-control: only when drawing
+
+            table = analyse(build(r, spec), sc.reference(), sc.simulation.ts, sc.n_steps)
+            write_csv(table, folder / csv)
+            stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}")
+            return [csv, png]
+
+        art.make(name, art.key("stability", r.key), draw)
+        c = read_table(folder / csv)
+        rows.append(f"| {r.scenario.name} | {r.label} | {int(np.sum(c['unstable']))} | {float(np.max(c['spectral_radius'])):.4g} | "
+                    f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} |")
+        lines.append(f"![{name}]({png})")
+    return [("Stability along the reference", "\n\n".join([lines[0], "\n".join(rows), *lines[1:]]))]

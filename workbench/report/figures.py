@@ -36,19 +36,13 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str) -> list[Any]:
     return h
 
 
-def figure_paths(steps: "pd.DataFrame", scenario: str) -> Figure:
-    """One panel per controller: path followed against the reference."""
-    names = _controllers(steps)
-    cols = min(len(names), 3)
-    rows = int(np.ceil(len(names) / cols))
-    fig = Figure(figsize=(4.2 * cols, 3.9 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    for ax, name in zip(axes, names):
-        plot_path(ax, steps[steps["controller"].astype(str) == name], name)
-        ax.set_title(f"{name} — {scenario}")
-        ax.legend(fontsize=7, loc="best")
-    for ax in axes[len(names):]:
-        ax.set_visible(False)
+def figure_path(run: "pd.DataFrame", label: str, scenario: str) -> Figure:
+    """Path followed by one controller against the reference (paper Figs. 10–11)."""
+    fig = Figure(figsize=(5.2, 4.4), layout="tight")
+    ax = fig.subplots()
+    plot_path(ax, run, label)
+    ax.set_title(f"{label} — {scenario}")
+    ax.legend(fontsize=7, loc="best")
     return fig
 
 
@@ -69,7 +63,7 @@ def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None
 
 
 def figure_compute_time(steps: "pd.DataFrame", scenario: str, ts: float) -> Figure:
-    fig = Figure(figsize=(8, 3.8), layout="constrained")
+    fig = Figure(figsize=(8, 3.8), layout="tight")
     ax = fig.subplots()
     plot_compute_time(ax, steps, ts)
     ax.set_title(f"Processing time per step — {scenario}")
@@ -94,14 +88,12 @@ def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, ome
     return h
 
 
-def figure_commands(steps: "pd.DataFrame", scenario: str, s_max: float, omega_max: float) -> Figure:
-    """For each controller, v and ω against their limits (paper Figs. 14–15)."""
-    names = _controllers(steps)
-    fig = Figure(figsize=(4.2 * len(names), 5.0), layout="constrained")
-    axes = fig.subplots(2, len(names), squeeze=False, sharex=True)
-    for j, name in enumerate(names):
-        plot_commands(axes[:, j], steps[steps["controller"].astype(str) == name], s_max, omega_max)
-        axes[0, j].set_title(f"{name} — {scenario}")
+def figure_commands(run: "pd.DataFrame", label: str, scenario: str, s_max: float, omega_max: float) -> Figure:
+    """v and ω of one controller against their limits (paper Figs. 14–15)."""
+    fig = Figure(figsize=(6.4, 4.6), layout="tight")
+    axes = fig.subplots(2, 1, sharex=True)
+    plot_commands(axes, run, s_max, omega_max)
+    axes[0].set_title(f"{label} — {scenario}")
     return fig
 
 
@@ -120,22 +112,23 @@ def plot_errors(ax: "Axes", steps: "pd.DataFrame") -> list[Any]:
 
 
 def figure_errors(steps: "pd.DataFrame", scenario: str) -> Figure:
-    fig = Figure(figsize=(8, 3.8), layout="constrained")
+    fig = Figure(figsize=(8, 3.8), layout="tight")
     ax = fig.subplots()
     plot_errors(ax, steps)
     ax.set_title(f"Position error, all controllers — {scenario}")
     return fig
 
 
-def save(fig: Figure, folder: Any, name: str, svg: bool = True) -> list[str]:
-    """Save ``fig`` as ``name.png`` (and ``name.svg``) in ``folder``; returns the file names."""
+def save(fig: Figure, report: Any, name: str, svg: bool = True) -> list[str]:
+    """Save ``fig`` as ``figures/name.png`` (and ``.svg``) under the report folder ``report``;
+    returns the paths relative to it."""
     from pathlib import Path
 
-    folder = Path(folder)
+    folder = Path(report) / "figures"
     folder.mkdir(parents=True, exist_ok=True)
     fig.savefig(folder / f"{name}.png", dpi=110)
-    names = [f"{name}.png"]
+    names = [f"figures/{name}.png"]
     if svg:
         fig.savefig(folder / f"{name}.svg")
-        names.append(f"{name}.svg")
+        names.append(f"figures/{name}.svg")
     return names

@@ -60,8 +60,19 @@ def run_key(loaded: LoadedScenario, ctype: str, options: dict[str, Any]) -> str:
     return sha256_text(json.dumps(payload, sort_keys=True, default=str))[:20]
 
 
-def plan(spec: "LoadedSpec") -> list[PlannedRun]:
-    """Load every scenario and build every controller; all input problems surface here."""
+@dataclass
+class Plan:
+    """The runs of a report and the previous report's frames they may be reused from."""
+
+    runs: list[PlannedRun]
+    old_runs: "pd.DataFrame | None"
+    old_steps: "pd.DataFrame | None"
+
+
+def plan(spec: "LoadedSpec", out: Path) -> Plan:
+    """Load every scenario, key every run, mark the runs the previous report in ``out`` already
+    holds, and build the controllers of all others — so every input problem surfaces before any
+    run starts. Reused runs need no controller: their key proves their inputs are unchanged."""
     from workbench.errors import InputError
 
     problems = []
@@ -73,23 +84,36 @@ def plan(spec: "LoadedSpec") -> list[PlannedRun]:
             problems.extend(exc.problems)
     if problems:
         raise InputError(problems)
+    old_runs, old_steps = previous_runs(out)
+    reusable: dict[str, str] = {}
+    if old_runs is not None and old_steps is not None and "cache_key" in old_runs.columns:
+        ok = old_runs[old_runs["status"].astype(str) == "ok"]
+        reusable = dict(zip(ok["cache_key"].astype(str), ok["run_id"].astype(str)))
     runs = []
     for loaded in scenarios:
-        sc = loaded.scenario
-        reference = sc.reference()
         for c in spec.controllers:
             options = spec.options(c)
-            make = factory(c.type, f"{spec.path}: controllers")
-            try:
-                ctl = make(ControllerContext(sc.robot, sc.simulation.ts, reference, options,
-                                             source=f"{spec.path}: controllers '{c.name}'"))
-            except InputError as exc:
-                problems.extend(exc.problems)
-                continue
-            runs.append(PlannedRun(loaded, c, c.name, options, run_key(loaded, c.type, options), ctl))
+            r = PlannedRun(loaded, c, c.name, options, run_key(loaded, c.type, options))
+            r.reused = r.key in reusable
+            if not r.reused:
+                try:
+                    build(r, spec)
+                except InputError as exc:
+                    problems.extend(exc.problems)
+            runs.append(r)
     if problems:
         raise InputError(list(dict.fromkeys(problems)))
-    return runs
+    return Plan(runs, old_runs, old_steps)
+
+
+def build(r: PlannedRun, spec: "LoadedSpec | None" = None) -> Controller:
+    """The controller of a planned run (built once, on first use)."""
+    if r.controller is None:
+        sc = r.scenario.scenario
+        where = f"{spec.path}: controllers '{r.label}'" if spec is not None else f"controller '{r.label}'"
+        make = factory(r.spec.type, where)
+        r.controller = make(ControllerContext(sc.robot, sc.simulation.ts, sc.reference(), r.options, source=where))
+    return r.controller
 
 
 def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | None"]:
@@ -104,37 +128,32 @@ def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | Non
         return None, None
 
 
-def execute(runs: list[PlannedRun], out: Path, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
-    """Reuse unchanged runs from ``out`` and simulate the rest; returns (runs, steps) frames."""
-    import pandas as pd
-
+def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """Copy reused runs from the previous report and simulate the rest; returns (runs, steps)."""
     from workbench.results import runs_frame, steps_frame
 
-    old_runs, old_steps = previous_runs(out)
-    reuse: dict[str, str] = {}
-    if old_runs is not None and "cache_key" in old_runs.columns:
-        ok = old_runs[old_runs["status"].astype(str) == "ok"]
-        reuse = dict(zip(ok["cache_key"].astype(str), ok["run_id"].astype(str)))
     run_frames, step_frames = [], []
-    for i, r in enumerate(runs, 1):
-        old_id = reuse.get(r.key)
-        if old_id is not None and old_steps is not None and old_runs is not None:
-            r.reused = True
-            run_frames.append(old_runs[old_runs["run_id"].astype(str) == old_id])
-            step_frames.append(old_steps[old_steps["run_id"].astype(str) == old_id])
+    ids = {}
+    if p.old_runs is not None:
+        ids = dict(zip(p.old_runs["cache_key"].astype(str), p.old_runs["run_id"].astype(str)))
+    for i, r in enumerate(p.runs, 1):
+        if r.reused and p.old_runs is not None and p.old_steps is not None:
+            old_id = ids[r.key]
+            run_frames.append(p.old_runs[p.old_runs["run_id"].astype(str) == old_id].assign(controller=r.label))
+            step_frames.append(p.old_steps[p.old_steps["run_id"].astype(str) == old_id].assign(controller=r.label))
             if progress:
-                progress(f"[{i}/{len(runs)}] reused   {r.label} on {r.scenario.name}")
+                progress(f"[{i}/{len(p.runs)}] reused   {r.label} on {r.scenario.name}")
             continue
         if progress:
-            progress(f"[{i}/{len(runs)}] running  {r.label} on {r.scenario.name}")
-        res = simulate(r.scenario, r.controller)  # type: ignore[arg-type]
+            progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
+        res = simulate(r.scenario, build(r))
         res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type})
         r.result = res
         run_frames.append(runs_frame([res]))
         step_frames.append(steps_frame([res]))
     runs_df = _concat(run_frames)
     steps_df = _concat(step_frames)
-    runs_df["reused"] = [r.reused for r in runs]
+    runs_df["reused"] = [r.reused for r in p.runs]
     return runs_df, steps_df
 
 

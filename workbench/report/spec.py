@@ -61,6 +61,7 @@ class PaperNumbers(Definition):
 
     table4: dict[str, float] = Field(default_factory=dict, description="Table 4 'error quantity'")
     processing_time_s: dict[str, float] = Field(default_factory=dict, description="section 6.2 processing time [s]")
+    scenario: str = Field("", description="scenario name Table 4 refers to (default: the first scenario)")
     notes: str = ""
 
 

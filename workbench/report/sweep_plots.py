@@ -44,13 +44,14 @@ def plot_metric_lines(ax: "Axes", runs: "pd.DataFrame", x: str, metric: str, gro
     Ts axis); ``references`` labelled horizontal lines (e.g. the paper's values).
     """
     handles: list[Any] = []
-    for key, g in _groups(runs, group):
+    for i, (key, g) in enumerate(_groups(runs, group)):
         g = g.dropna(subset=[x, metric])
         if g.empty:  # e.g. a controller the swept option does not belong to
             continue
         stats = g.groupby(x)[metric].quantile([0.25, 0.5, 0.75]).unstack()
         xs = stats.index.to_numpy(dtype=float)
-        line = ax.plot(xs, stats[0.5], marker="o", ms=3, lw=1.5, label=group_label(key, group))
+        line = ax.plot(xs, stats[0.5], marker="os^v"[i % 4], ms=3, lw=1.5, ls=("-", "--")[i % 2],
+                       label=group_label(key, group))
         handles += line
         if len(g) > len(stats):
             handles.append(ax.fill_between(xs, stats[0.25], stats[0.75], color=line[0].get_color(), alpha=0.2, lw=0))
