@@ -1,0 +1,50 @@
+"""Batched simulation agrees with the one-run loop, run by run and column by column."""
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+from workbench.controllers import ControllerContext, build
+from workbench.scenario import LoadedScenario, load_scenario
+from workbench.simulate import simulate
+from workbench.sweep.batch import can_batch, simulate_batch
+
+
+def _starts(n, seed=5):
+    rng = np.random.default_rng(seed)
+    return [[1.1 + rng.uniform(-1, 1), 1.6 + rng.uniform(-1, 1), rng.uniform(-3, 3)] for _ in range(n)]
+
+
+@pytest.mark.parametrize("scenario,options", [("paper.toml", {}), ("figure8.toml", {"kx": 1.0, "ky": 20.0}),
+                                              ("paper.toml", {"signed_damping": True})])
+def test_batched_runs_equal_single_runs(scenario, options):
+    base = load_scenario(ROOT / "scenarios" / scenario)
+    sc = base.scenario
+    ref = sc.reference()
+    ctl = build("kanayama", ControllerContext(sc.robot, sc.simulation.ts, ref, options))
+    runs = [LoadedScenario(sc.model_copy(update={"initial": sc.initial.model_copy(update={"pose": p})}), base.path, base.sha256)
+            for p in _starts(12)]
+    assert all(can_batch(r, ctl) for r in runs)
+    batched = simulate_batch(runs, ctl, ref)
+    for run, b in zip(runs, batched):
+        one = simulate(run, ctl, ref)
+        assert b.run_id == one.run_id
+        for name in ("x", "y", "theta", "v_cmd", "omega_cmd", "v", "omega", "wheel_speed_right", "e1", "e2", "e3"):
+            np.testing.assert_allclose(b.columns[name], one.columns[name], rtol=0, atol=1e-12, err_msg=name)
+        for name in ("saturated", "accel_limited"):
+            np.testing.assert_array_equal(b.columns[name], one.columns[name])
+        for m in ("total_error", "rms_error", "settling_time", "limited_share"):
+            assert b.metrics[m] == pytest.approx(one.metrics[m], rel=1e-12, abs=1e-12, nan_ok=True)
+
+
+def test_disturbed_runs_and_other_laws_take_the_one_run_loop():
+    base = load_scenario(ROOT / "scenarios" / "paper.toml")
+    sc = base.scenario
+    ref = sc.reference()
+    kan = build("kanayama", ControllerContext(sc.robot, sc.simulation.ts, ref))
+    sam = build("samson", ControllerContext(sc.robot, sc.simulation.ts, ref))
+    noisy = LoadedScenario(sc.model_copy(update={"disturbance": sc.disturbance or None}), None, "")
+    assert can_batch(noisy, kan) and not can_batch(base, sam)
+    from workbench.disturbance import Disturbance
+
+    assert not can_batch(LoadedScenario(sc.model_copy(update={"disturbance": Disturbance(delay=1)}), None, ""), kan)
