@@ -108,8 +108,13 @@ class FastEngine:
         self.systems = compile_systems(rb)
         self.tables = [build_table(s, rb.inference.lookup_refinement) if tables else None for s in self.systems]
         self._plan = []
+        self._line: list[tuple[str, str, float, float, float, int, list[float], System]] = []
         for s, t in zip(self.systems, self.tables):
             self._plan.append((s.output, s.inputs, s.bounds, s, t))
+            if t is not None and len(t.size) == 1:   # the hot path of single-input systems, inlined below
+                self._line.append((s.output, s.inputs[0], s.bounds[0][0], s.bounds[0][1], 1.0 / t.step[0],
+                                   t.size[0] - 2, t.values, s))
+        self._all_lines = len(self._line) == len(self._plan)
 
     @property
     def error_bounds(self) -> dict[str, float]:
@@ -118,6 +123,19 @@ class FastEngine:
 
     def evaluate(self, values: Mapping[str, float]) -> dict[str, float]:
         """Crisp outputs for ``values`` (input name → value); NaN where no rule fired."""
+        if self._all_lines:
+            out = {}
+            for output, name, lo, hi, inv, last, vals, system in self._line:
+                x = values[name]
+                x = lo if x < lo else (hi if x > hi else x)
+                pos = (x - lo) * inv
+                i = int(pos)
+                if i > last:
+                    i = last
+                a = vals[i]
+                y = a + (pos - i) * (vals[i + 1] - a)
+                out[output] = y if y == y else evaluate(system, [x])[0]
+            return out
         out = {}
         for output, inputs, bounds, system, table in self._plan:
             x = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
