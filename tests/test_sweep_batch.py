@@ -48,3 +48,19 @@ def test_disturbed_runs_and_other_laws_take_the_one_run_loop():
     from workbench.disturbance import Disturbance
 
     assert not can_batch(LoadedScenario(sc.model_copy(update={"disturbance": Disturbance(delay=1)}), None, ""), kan)
+
+
+def test_a_sweep_chunk_gives_the_same_rows_batched_or_not(tmp_path):
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+    from workbench.sweep.worker import run_chunk
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama", "samson"]\n'
+                    'samples = 6\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
+    tasks = plan(read_spec(spec)).tasks
+    a, b = run_chunk(tasks, True, batch=True), run_chunk(tasks, True, batch=False)
+    assert [o["row"]["run_id"] for o in a] == [t.run_id for t in tasks] == [o["row"]["run_id"] for o in b]
+    for x, y in zip(a, b):
+        assert x["row"]["total_error"] == pytest.approx(y["row"]["total_error"], rel=1e-12)
+        np.testing.assert_allclose(x["steps"]["x"], y["steps"]["x"], rtol=0, atol=1e-12)

@@ -83,7 +83,7 @@ def chunks(tasks: list[Task], workers: int, largest: int = 25) -> list[list[Task
 
 
 def _local(plan_: Plan, pending: list[Task], record: bool) -> Iterator[list[dict[str, Any]]]:
-    for chunk in chunks(pending, 1, largest=5):
+    for chunk in chunks(pending, 1, largest=25):
         yield run_chunk(chunk, record)
 
 

@@ -76,9 +76,56 @@ def run_task(task: Task, record_steps: bool) -> dict[str, Any]:
     return {"row": _row(task, result, "", time.perf_counter() - t0), "steps": result.columns if record_steps else None}
 
 
-def run_chunk(tasks: list[Task], record_steps: bool) -> list[dict[str, Any]]:
-    """Run ``tasks`` one after the other (the unit of work sent to a Dask worker)."""
-    return [run_task(t, record_steps) for t in tasks]
+def _batch_key(task: Task) -> str | None:
+    """Tasks with equal keys can be stepped together (:mod:`workbench.sweep.batch`); None: cannot."""
+    from workbench.sweep.batch import BATCH_LAWS
+
+    dist = task.scenario.get("disturbance")
+    if task.controller not in BATCH_LAWS or task.scenario["simulation"]["integrator"] != "arc" or \
+            (dist is not None and Scenario.model_validate(task.scenario).disturbance.is_active()):  # type: ignore[union-attr]
+        return None
+    same = {k: v for k, v in task.scenario.items() if k not in ("initial", "name", "description", "notes")}
+    return sha256_text(json.dumps([task.controller, task.options, task.files, same], sort_keys=True, default=str))
+
+
+def run_batch(tasks: list[Task], record_steps: bool) -> list[dict[str, Any]]:
+    """Run tasks that differ only in their initial state together (batched simulation)."""
+    from workbench.sweep.batch import simulate_batch
+
+    t0 = time.perf_counter()
+    loaded, controller, ref = build(tasks[0])
+    runs = [LoadedScenario(Scenario.model_validate(t.scenario), t.scenario_path, t.scenario_sha256) for t in tasks]  # type: ignore[arg-type]
+    results = simulate_batch(runs, controller, ref)
+    wall = (time.perf_counter() - t0) / len(tasks)
+    out = []
+    for task, result in zip(tasks, results):
+        result.run_id = task.run_id
+        out.append({"row": _row(task, result, "", wall), "steps": result.columns if record_steps else None})
+    return out
+
+
+def run_chunk(tasks: list[Task], record_steps: bool, batch: bool = True) -> list[dict[str, Any]]:
+    """Run ``tasks`` (the unit of work sent to a Dask worker): runs that can be batched together
+    are (``batch``), the others one after the other. If a batch raises, its runs are repeated one
+    by one, so that each failure is recorded against its own run."""
+    groups: dict[str, list[Task]] = {}
+    single: list[Task] = []
+    for t in tasks:
+        key = _batch_key(t) if batch else None
+        (groups.setdefault(key, []) if key is not None else single).append(t)
+    done: dict[str, dict[str, Any]] = {}
+    for group in groups.values():
+        if len(group) < 2:
+            single += group
+            continue
+        try:
+            outcomes = run_batch(group, record_steps)
+        except Exception:  # not swallowed: every run of the batch is repeated alone and records its own error
+            outcomes = [run_task(t, record_steps) for t in group]
+        done.update({o["row"]["run_id"]: o for o in outcomes})
+    for t in single:
+        done[t.run_id] = run_task(t, record_steps)
+    return [done[t.run_id] for t in tasks]
 
 
 #: Metric columns every runs.csv of a sweep has, in order.
