@@ -89,9 +89,10 @@ def pose_at_error(ref: RefPoint, e: np.ndarray) -> Pose:
     >>> [round(v, 12) for v in tracking_error(p.x, p.y, p.theta, r.x, r.y, r.theta)[:3]]
     [0.1, -0.2, 0.05]
     """
-    th = ref.theta - float(e[2])
+    e1, e2, e3 = (float(v) for v in e)
+    th = ref.theta - e3
     c, s = math.cos(th), math.sin(th)
-    return Pose(ref.x - (c * e[0] - s * e[1]), ref.y - (s * e[0] + c * e[1]), th)
+    return Pose(ref.x - (c * e1 - s * e2), ref.y - (s * e1 + c * e2), th)
 
 
 def numerical_gain(controller: Controller, ref: RefPoint, delta: float = 1e-5,

@@ -42,7 +42,8 @@ def _per_step_median(step: Callable[[int], Any], ks: list[int], passes: int) -> 
 
 def suite(quick: bool) -> list[Figure]:
     """The MPC figures (see the module docstring)."""
-    from workbench.controllers import ControllerContext, build
+    from workbench.controllers import ControllerContext
+    from workbench.controllers.mpc import make_mpc, make_mpc_qp
     from workbench.mpc.closed_form import decay_powers, horizon_gain
     from workbench.mpc.model import python_control_matrices
     from workbench.mpc.optimal import solve_optimal
@@ -62,7 +63,7 @@ def suite(quick: bool) -> list[Figure]:
     closed: dict[int, float] = {}
     for h in HORIZONS:
         context = ControllerContext(sc.robot, ts, ref, {"horizon": h})
-        mpc, qp = build("mpc", context), build("mpc_qp", context)
+        mpc, qp = make_mpc(context), make_mpc_qp(context)
         closed[h] = _per_step_median(lambda k: mpc.step(points[k].t, poses[k], points[k]), ks_all, passes)
         q, r, a_r = mpc.settings.matrices()
         f_r = decay_powers(a_r, h)

@@ -20,8 +20,6 @@ report "solved", the closed-form command passed through Eqs. 9–10 is applied i
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import osqp
 import scipy.sparse as sparse
@@ -157,8 +155,3 @@ class ConstrainedMPC(MPC):
         lim = apply_limits(v, w, self._prev[0], self._prev[1], self.robot.s_max, self.robot.omega_max,
                            self._d_lim, self.robot.axle_length)
         return lim.v, lim.omega
-
-    @property
-    def info(self) -> dict[str, Any]:
-        """The last step's solver figures (same as :attr:`diagnostics`)."""
-        return dict(self.diagnostics)

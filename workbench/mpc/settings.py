@@ -77,26 +77,26 @@ def _symmetric(a: np.ndarray) -> None:
 class QPSettings(Definition):
     """OSQP settings of the constrained variant and its constraint margin."""
 
-    eps_abs: float = Field(1e-6, gt=0, description="OSQP absolute tolerance")
-    eps_rel: float = Field(1e-6, gt=0, description="OSQP relative tolerance")
-    max_iter: int = Field(4000, ge=1, description="OSQP iteration limit")
-    polish: bool = Field(False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
-    warm_start: bool = Field(True, description="start each solve from the previous solution shifted by one sample")
-    margin: float = Field(1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
-    initial_wheel_speeds: list[float] = Field([0.0, 0.0], min_length=2, max_length=2,
+    eps_abs: float = Field(default=1e-6, gt=0, description="OSQP absolute tolerance")
+    eps_rel: float = Field(default=1e-6, gt=0, description="OSQP relative tolerance")
+    max_iter: int = Field(default=4000, ge=1, description="OSQP iteration limit")
+    polish: bool = Field(default=False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
+    warm_start: bool = Field(default=True, description="start each solve from the previous solution shifted by one sample")
+    margin: float = Field(default=1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
+    initial_wheel_speeds: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2,
                                               description="wheel-centre speeds (right, left) [m/s] before the first step")
 
 
 class MPCSettings(Definition):
     """Klančar–Škrjanc MPC settings; see the module docstring for each key."""
 
-    horizon: int = Field(4, ge=1, description="h, prediction horizon [samples]")
+    horizon: int = Field(default=4, ge=1, description="h, prediction horizon [samples]")
     q: Matrix = Field(default_factory=lambda: _diag([1.0, 40.0, 0.1]), description="Q, error weight (3×3, PSD)")
     r: Matrix = Field(default_factory=lambda: _diag([1e-3, 1e-3]), description="R, input weight (2×2, PD)")
     a_r: Matrix = Field(default_factory=lambda: _diag([0.65, 0.65, 0.65]), description="A_r, desired decay (3×3)")
-    feedforward: str = Field("klancar", description="klancar: [v_r cos e3, ω_r]; paper_eq19: [S_r, Ω_r cos e3]")
-    frozen_a: bool = Field(False, description="hold A(k) over the horizon instead of A(k+i)")
-    discretisation: str = Field("euler", description="euler (Eq. 25), zoh or tustin")
+    feedforward: str = Field(default="klancar", description="klancar: [v_r cos e3, ω_r]; paper_eq19: [S_r, Ω_r cos e3]")
+    frozen_a: bool = Field(default=False, description="hold A(k) over the horizon instead of A(k+i)")
+    discretisation: str = Field(default="euler", description="euler (Eq. 25), zoh or tustin")
     qp: QPSettings = QPSettings()
 
     _as_matrix = field_validator("q", "r", "a_r", mode="before")(classmethod(lambda cls, v: as_matrix(v)))
