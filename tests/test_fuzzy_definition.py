@@ -127,3 +127,12 @@ def test_paper_rulebase_is_the_papers_structure() -> None:
     assert rb.outputs["v"].universe == [0.0, 0.5] and rb.outputs["omega"].universe == [-13.0, 13.0]
     inf = rb.inference
     assert (inf.and_, inf.or_, inf.implication, inf.aggregation, inf.defuzzification) == ("min", "max", "min", "max", "centroid")
+
+
+def test_documented_example_is_a_valid_rulebase(tmp_path: Path) -> None:
+    text = (ROOT / "docs" / "rulebases.md").read_text()
+    block = text.split("### A complete example\n\n```toml\n")[1].split("```")[0]
+    path = tmp_path / "tiny.toml"
+    path.write_text(block)
+    assert check_file(path) == []
+    jsonschema.validate(tomllib.loads(block), json.loads(SCHEMA_PATH.read_text()))
