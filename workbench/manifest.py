@@ -3,6 +3,7 @@ platform. Written to ``runs.csv`` (per run) and ``manifest.json`` (per output fo
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import platform
 import sys
@@ -14,6 +15,12 @@ LIBRARIES = ("numpy", "scipy", "networkx", "scikit-fuzzy", "control", "pandas", 
 
 def library_versions() -> dict[str, str]:
     """Installed versions of the libraries that can change a result (``"missing"`` if absent)."""
+    return dict(_library_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict[str, str]:
+    """Looked up once per process: reading package metadata costs about 10 ms, more than a run."""
     out = {"python": platform.python_version()}
     for name in LIBRARIES:
         try:
