@@ -126,12 +126,17 @@ def figure_data(rb: RuleBase, at: Mapping[str, float] | None = None, points: int
     at = dict(at or {n: 0.5 * (v.universe[0] + v.universe[1]) for n, v in rb.inputs.items()})
     for system in compile_systems(rb):
         n = len(system.inputs)
-        if n in (1, 2):
-            axes = [np.linspace(u[0], u[-1], points if n == 1 else 61) for u in system.in_universe]
+        if n >= 1:
+            # one input: a curve; two: a surface; more: a surface over the first two, the others at ``at``
+            shown = system.inputs[:2]
+            axes = [np.linspace(u[0], u[-1], points if n == 1 else 61) for u in system.in_universe[:2]]
             mesh = np.meshgrid(*axes, indexing="ij")
-            vals = evaluate_many(system, [m.ravel() for m in mesh]).reshape(mesh[0].shape)
-            data.curves.append({"output": system.output, "inputs": system.inputs, "axes": axes, "values": vals,
-                                "unit": rb.outputs[system.output].unit})
+            fixed = [np.full(mesh[0].size, min(max(at[name], lo), hi))
+                     for name, (lo, hi) in zip(system.inputs[2:], system.bounds[2:])]
+            vals = evaluate_many(system, [m.ravel() for m in mesh] + fixed).reshape(mesh[0].shape)
+            data.curves.append({"output": system.output, "inputs": shown, "axes": axes, "values": vals,
+                                "unit": rb.outputs[system.output].unit,
+                                "fixed": {k: at[k] for k in system.inputs[2:]}})
         if n == 2:
             cells: dict[tuple[int, int], str] = {}
             for rule in system.rules:

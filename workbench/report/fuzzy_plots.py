@@ -117,6 +117,8 @@ def write_figures(data: Any, out: Path) -> list[Path]:
             plot_curve(ax, c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"])
         else:
             plot_surface(ax, c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1], c["output"])
+            if c.get("fixed"):
+                ax.set_title(f"control surface of {c['output']} at " + ", ".join(f"{k} = {v:.3g}" for k, v in c["fixed"].items()))
         save(fig, f"curve_{c['output']}")
     for m in data.matrices:
         fig, ax = plt.subplots(figsize=(6, 4.5))
