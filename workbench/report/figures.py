@@ -36,9 +36,28 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str) -> list[Any]:
     return h
 
 
+def _figure(width: float, height: float, left: float = 0.75, right: float = 0.2, bottom: float = 0.55, top: float = 0.4,
+            hspace: float = 0.12) -> Figure:
+    """A figure with fixed margins in inches: no layout engine, so saving PNG and SVG lays out
+    nothing (tight/constrained layout costs most of a report's drawing time)."""
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
+                        hspace=hspace * 2)
+    return fig
+
+
+def _log_axis(ax: "Axes") -> None:
+    """Log y axis with labelled decades only (minor labels would each be parsed as mathtext)."""
+    from matplotlib.ticker import LogLocator, NullFormatter
+
+    ax.set_yscale("log")
+    ax.yaxis.set_major_locator(LogLocator(base=10, numticks=12))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def figure_path(run: "pd.DataFrame", label: str, scenario: str) -> Figure:
     """Path followed by one controller against the reference (paper Figs. 10–11)."""
-    fig = Figure(figsize=(5.2, 4.4), layout="tight")
+    fig = _figure(5.2, 4.4)
     ax = fig.subplots()
     plot_path(ax, run, label)
     ax.set_title(f"{label} — {scenario}")
@@ -54,7 +73,7 @@ def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None
         h += ax.plot(run["t"], run["compute_time_s"], lw=0.9, label=f"{name} (median {run['compute_time_s'].median() * 1e6:.3g} µs)")
     if ts is not None:
         h.append(ax.axhline(ts, color="k", ls=":", lw=1, label=f"Ts = {ts:g} s"))
-    ax.set_yscale("log")
+    _log_axis(ax)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("compute time per step [s]")
     ax.grid(True, which="both", alpha=0.3)
@@ -63,7 +82,7 @@ def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None
 
 
 def figure_compute_time(steps: "pd.DataFrame", scenario: str, ts: float) -> Figure:
-    fig = Figure(figsize=(8, 3.8), layout="tight")
+    fig = _figure(8, 3.8)
     ax = fig.subplots()
     plot_compute_time(ax, steps, ts)
     ax.set_title(f"Processing time per step — {scenario}")
@@ -90,7 +109,7 @@ def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, ome
 
 def figure_commands(run: "pd.DataFrame", label: str, scenario: str, s_max: float, omega_max: float) -> Figure:
     """v and ω of one controller against their limits (paper Figs. 14–15)."""
-    fig = Figure(figsize=(6.4, 4.6), layout="tight")
+    fig = _figure(6.4, 4.6, left=0.8)
     axes = fig.subplots(2, 1, sharex=True)
     plot_commands(axes, run, s_max, omega_max)
     axes[0].set_title(f"{label} — {scenario}")
@@ -105,14 +124,14 @@ def plot_errors(ax: "Axes", steps: "pd.DataFrame") -> list[Any]:
         h += ax.plot(run["t"], run["range_error"], lw=1.3, label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("position error [m]")
-    ax.set_yscale("log")
+    _log_axis(ax)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return h
 
 
 def figure_errors(steps: "pd.DataFrame", scenario: str) -> Figure:
-    fig = Figure(figsize=(8, 3.8), layout="tight")
+    fig = _figure(8, 3.8)
     ax = fig.subplots()
     plot_errors(ax, steps)
     ax.set_title(f"Position error, all controllers — {scenario}")
