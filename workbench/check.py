@@ -57,7 +57,8 @@ def checker(kind: str) -> Callable[[Path], list[Problem]]:
 
 def check_files(paths: list[Path]) -> tuple[list[tuple[Path, str, list[Problem]]], list[Problem]]:
     """Check every file; returns (per file: path, kind, warnings) and all errors of all files."""
-    checked, errors = [], []
+    checked: list[tuple[Path, str, list[Problem]]] = []
+    errors: list[Problem] = []
     for path in paths:
         try:
             kind = kind_of(path)

@@ -67,7 +67,7 @@ class Result:
 def run_id_for(loaded: LoadedScenario, controller: Controller) -> str:
     """Deterministic id: hash of the scenario definition, controller name and parameters, and the
     workbench version — everything that determines the run."""
-    key = {
+    key: dict[str, Any] = {
         "scenario": loaded.scenario.model_dump(mode="json"),
         "controller": controller.name,
         "params": controller.params,
