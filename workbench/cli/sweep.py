@@ -34,7 +34,8 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
     from workbench.sweep.engine import run_sweep
     from workbench.sweep.spec import read_spec
 
-    folder = out or Path("runs") / "sweeps" / read_spec(spec).spec.name
+    loaded = read_spec(spec)
+    folder = out or Path("runs") / "sweeps" / loaded.spec.name
     if not report_only:
         console = Console(stderr=True)
         bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[counts]}"),
@@ -61,5 +62,5 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
     if report or report_only:
         from workbench.sweep.report import write_report
 
-        for path in write_report(folder):
+        for path in write_report(folder, loaded):
             click.echo(f"wrote {path}")

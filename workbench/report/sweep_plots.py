@@ -24,9 +24,13 @@ def group_label(key: Any, group: Sequence[str]) -> str:
     --------
     >>> group_label(("fuzzy", "forward"), ["controller", "direction"])
     'fuzzy, forward'
+    >>> group_label(("fuzzy", 0.5), ["controller", "scale"])
+    'fuzzy, scale=0.5'
     """
     parts = key if isinstance(key, tuple) else (key,)
-    return ", ".join(str(p) for p in parts) if group else "all"
+    named = [str(p) if name in ("controller", "trajectory", "direction") or isinstance(p, str) else f"{name}={p:g}"
+             for name, p in zip(group, parts)]
+    return ", ".join(named) if group else "all"
 
 
 def _groups(runs: "pd.DataFrame", group: Sequence[str]) -> list[tuple[Any, "pd.DataFrame"]]:
@@ -62,7 +66,13 @@ def plot_metric_lines(ax: "Axes", runs: "pd.DataFrame", x: str, metric: str, gro
         handles.append(ax.annotate(label, (0.01, value), xycoords=("axes fraction", "data"), fontsize=8,
                                    va="bottom", color="0.3"))
     if log_x:
+        from matplotlib.ticker import NullFormatter
+
         ax.set_xscale("log")
+        ticks = np.unique(runs[x].dropna().to_numpy(dtype=float))
+        if 0 < len(ticks) <= 12:
+            ax.set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=8)
+            ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(x)
     ax.set_ylabel(metric)
     ax.grid(True, alpha=0.3)

@@ -258,7 +258,8 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
                 rid = run_id(sc, c, options[c], files[c])
                 tasks.append(Task(rid, point, smp, c, sc, options[c], files[c], values, str(loaded.path), loaded.sha256))
             point += 1
-    key = sha256_text(json.dumps({"spec": s.model_dump(mode="json"), "controllers": names, "scenario": loaded.sha256,
+    what = s.model_dump(mode="json", exclude={"name", "description", "notes", "report"})  # presentation is not in the key
+    key = sha256_text(json.dumps({"spec": what, "controllers": names, "scenario": loaded.sha256,
                                   "files": sha256_text(json.dumps(app.files, sort_keys=True))}, sort_keys=True))
     unique: dict[str, Task] = {}
     for t in tasks:  # a point that differs only in another controller's option is the same run

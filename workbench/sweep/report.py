@@ -48,8 +48,10 @@ def _summary(runs: Any, by: list[str], metrics: list[str]) -> Any:
     return pd.DataFrame(rows)
 
 
-def write_report(folder: str | Path) -> list[Path]:
-    """Write the report of the sweep in ``folder``; returns the files written."""
+def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
+    """Write the report of the sweep in ``folder``; returns the files written. The presentation
+    (``[report]``, description, notes) comes from ``spec`` (a LoadedSpec) if given, else from
+    the folder's ``sweep.json``."""
     import pandas as pd
 
     from workbench.report.sweep_plots import figure_boxes, figure_lines
@@ -58,6 +60,9 @@ def write_report(folder: str | Path) -> list[Path]:
     if not (folder / MANIFEST).exists() or not (folder / "runs.csv").exists():
         raise InputError(Problem(str(folder), "", f"not a sweep folder (needs {MANIFEST} and runs.csv)"))
     man = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    if spec is not None:
+        man.update(report=spec.spec.report.model_dump(mode="json"), description=spec.spec.description,
+                   notes=spec.spec.notes, name=spec.spec.name)
     rep = man["report"]
     runs = pd.read_csv(folder / "runs.csv", dtype={"error": "string"})
     ok = runs[runs["status"] == "ok"]
