@@ -166,3 +166,56 @@ def test_cli_refuses_a_folder_of_another_spec_then_force_replaces(tmp_path, cli)
     assert r.returncode == 2 and f"error: argument --out: '{out}' holds results of a different spec" in r.stderr
     r = cli("sweep", str(other), "--out", str(out), "--workers", "1", "--no-report", "--force")
     assert r.returncode == 0 and "6 ok, 0 failed" in r.stdout
+
+
+RULEBASE = f"""
+scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
+controllers = ["fuzzy"]
+[options.fuzzy]
+rulebase = "{ROOT / 'rulebases' / 'paper.toml'}"
+[[axes]]
+location = "controllers.fuzzy.rulebase.inputs.range_error.scale"
+values = [0.5, 2.0]
+[[axes]]
+location = "controllers.fuzzy.rulebase.inputs.range_error.terms.VBF.params[1]"
+values = [0.2, 0.3]
+"""
+
+
+def test_rule_base_values_are_swept_by_location_as_new_files(tmp_path):
+    p = plan(read_spec(_spec(tmp_path, RULEBASE)))
+    texts = {t.files["rulebase"] for t in p.tasks}
+    assert len(p.tasks) == 4 and len(texts) == 4
+    assert all("VBF" in t for t in texts)
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ("terms.VBF.params[1]", "terms.VBX.params[1]", "axes[1].location: unknown location 'rulebase.inputs.range_error.terms.VBX"),
+    ("terms.VBF.params[1]", "terms.VBF.params[9]", "axes[1].location: unknown location: rulebase.inputs.range_error.terms.VBF.params has no item [9]"),
+    ("values = [0.5, 2.0]", "values = [0.5, -2.0]", "axes[0].values[1]: scale: must be a number > 0"),
+])
+def test_bad_rule_base_locations_and_values_are_located(tmp_path, old, new, message):
+    with pytest.raises(InputError) as info:
+        plan(read_spec(_spec(tmp_path, RULEBASE.replace(old, new))))
+    assert any(message in str(p) for p in info.value.problems), str(info.value)
+
+
+def test_parquet_without_pyarrow_is_a_clear_error(tmp_path):
+    import importlib.util
+
+    if importlib.util.find_spec("pyarrow") or importlib.util.find_spec("fastparquet"):
+        pytest.skip("a Parquet engine is installed")
+    with pytest.raises(InputError, match="argument --format: Parquet needs pyarrow"):
+        run_sweep(_spec(tmp_path), tmp_path / "out", workers=1, fmt="parquet")
+    assert not (tmp_path / "out").exists()
+
+
+def test_report_is_written_from_the_csvs(tmp_path):
+    from workbench.sweep.report import write_report
+
+    out = tmp_path / "out"
+    run_sweep(_spec(tmp_path), out, workers=1)
+    paths = write_report(out)
+    assert {p.name for p in paths} == {"report.md", "small.png", "summary.csv"}
+    text = (out / "report.md").read_text(encoding="utf-8")
+    assert "6 of 6 runs present (6 ok, 0 failed)" in text and "| samson |" in text

@@ -75,7 +75,7 @@ def chunks(tasks: list[Task], workers: int, largest: int = 25) -> list[list[Task
 
     Examples
     --------
-    >>> [len(c) for c in chunks(list(range(10)), 2)]  # doctest: +SKIP
+    >>> [len(c) for c in chunks(list(range(10)), 2)]
     [2, 2, 2, 2, 2]
     """
     size = max(1, min(largest, math.ceil(len(tasks) / max(1, workers * 4))))
