@@ -45,7 +45,7 @@ def _wall(spec: Path, out: Path, workers: int) -> tuple[float, int]:
 
 def suite(quick: bool) -> list[Figure]:
     """The sweep figures (quick: 100 runs instead of 1000)."""
-    names = [n for n in ("fuzzy", "mpc") if n in available()]
+    names: list[str] = [n for n in ("fuzzy", "mpc") if n in available()]
     note = "fuzzy and MPC" if len(names) == 2 else "fuzzy/MPC not installed: kanayama and samson stand in"
     if len(names) < 2:
         names = ["kanayama", "samson"]

@@ -49,7 +49,8 @@ def rulebase_variant(text: str, edits: list[tuple[list[str | int], Any]], source
             if not isinstance(value, (int, float)) or isinstance(value, bool) or value <= 0:
                 raise InputError(Problem(source, "scale", f"must be a number > 0, got {value!r}"))
             data = copy.deepcopy(data)
-            data[path[0]][path[1]] = loc.scale_variable(data[path[0]][path[1]], float(value))
+            group, var = str(path[0]), str(path[1])
+            data[group][var] = loc.scale_variable(data[group][var], float(value))
         else:
             data = loc.set_path(data, path, value)
     import tomli_w
