@@ -63,8 +63,8 @@ def plot_metric_lines(ax: "Axes", runs: "pd.DataFrame", x: str, metric: str, gro
         handles.append(ax.axvline(value, color=f"C{i}", ls=":", lw=1.2, label=label))
     for label, value in (references or {}).items():
         handles.append(ax.axhline(value, color="0.3", ls="--", lw=0.9))
-        handles.append(ax.annotate(label, (0.01, value), xycoords=("axes fraction", "data"), fontsize=8,
-                                   va="bottom", color="0.3"))
+        handles.append(ax.annotate(label, (0.99, value), xycoords=("axes fraction", "data"), fontsize=8,
+                                   ha="right", va="bottom", color="0.3"))
     if log_x:
         from matplotlib.ticker import NullFormatter
 
