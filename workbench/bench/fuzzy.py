@@ -10,9 +10,8 @@
 from __future__ import annotations
 
 import itertools
-import warnings
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from workbench.bench import Figure, median_time
 
@@ -35,32 +34,14 @@ def generated_rulebase(terms: int = 5, inputs: int = 3) -> Any:
     return RuleBase.model_validate(data)
 
 
-def _plain_skfuzzy_step(rb: Any) -> Callable[[dict[str, float]], None]:
-    import skfuzzy.control as ctrl
-
-    from workbench.fuzzy.build import skfuzzy_rules
-
-    sims = [ctrl.ControlSystemSimulation(ctrl.ControlSystem(skfuzzy_rules(rb, o))) for o in rb.outputs]
-
-    def step(values: dict[str, float]) -> None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            for sim in sims:
-                for a in sim.ctrl.antecedents:
-                    sim.input[a.label] = values[a.label]
-                sim.compute()
-    return step
-
-
 def suite(quick: bool) -> list[Figure]:
-    import skfuzzy.control as ctrl
-
-    from workbench.fuzzy.build import SkfuzzyEngine, ordered_control_system, skfuzzy_rules
+    from workbench.fuzzy.build import (SkfuzzyEngine, library_control_system, library_step,
+                                       ordered_control_system, skfuzzy_rules)
     from workbench.fuzzy.definition import load
     from workbench.fuzzy.fast import FastEngine
 
     rb = load(RULEBASE)
-    fast, ours, plain = FastEngine(rb), SkfuzzyEngine(rb), _plain_skfuzzy_step(rb)
+    fast, ours, plain = FastEngine(rb), SkfuzzyEngine(rb), library_step(rb)
     counter = itertools.count()
 
     def values() -> dict[str, float]:  # a new point each call, so no cache can answer
@@ -88,10 +69,21 @@ def suite(quick: bool) -> list[Figure]:
         Figure("fuzzy_step_speedup_vs_ours", t_ours / t_fast, "x", ">= 500x", t_ours / t_fast >= 500,
                "our scikit-fuzzy path / fast engine, same run"),
     ]
+    from workbench.controllers import ControllerContext, build
+    from workbench.scenario import load_scenario
+    from workbench.simulate import simulate
+
+    loaded = load_scenario(RULEBASE.parents[1] / "scenarios" / "paper.toml")
+    sc = loaded.scenario
+    ref = sc.reference()
+    ctl = build("fuzzy", ControllerContext(sc.robot, sc.simulation.ts, ref, {"rulebase": str(RULEBASE)}))
+    step = float(simulate(loaded, ctl, ref).metrics["compute_time_median_s"])
+    figs.append(Figure("fuzzy_controller_step_paper", step * 1e6, "µs", "<= 10 µs", step <= 10e-6,
+                       "whole controller step in the 301-step paper run (errors, engine, policy), median"))
     big = generated_rulebase()
     rules = skfuzzy_rules(big, "omega")
     n = len(rules)
-    t_lib = median_time(lambda: ctrl.ControlSystem(skfuzzy_rules(big, "omega")), 1 if quick else 3, warmup=0)
+    t_lib = median_time(lambda: library_control_system(skfuzzy_rules(big, "omega")), 1 if quick else 3, warmup=0)
     t_one = median_time(lambda: ordered_control_system(skfuzzy_rules(big, "omega")), 3 if quick else 7, warmup=1)
     figs += [
         Figure(f"fuzzy_build_{n}_rules_addrule", t_lib, "s", "", None, "scikit-fuzzy ControlSystem(rules): addrule per rule"),

@@ -45,8 +45,8 @@ def inspect(rulebase: Path, out: Path | None, at: tuple[str, ...]) -> None:
     r = Table(title="rules")
     for col in ("label", "if", "then", "weight"):
         r.add_column(col)
-    for row in rule_rows(rb):
-        r.add_row(*row)
+    for rrow in rule_rows(rb):
+        r.add_row(*rrow)
     console.print(r)
     for p in semantic_problems(rb, str(rulebase)):
         click.echo(str(p), err=True)

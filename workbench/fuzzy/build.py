@@ -142,3 +142,29 @@ class SkfuzzyEngine:
             sim.reset()
             out[output] = (value, acts)
         return out
+
+
+def library_control_system(rules: list[Any]) -> Any:
+    """scikit-fuzzy's own ``ControlSystem(rules)`` (one ``addrule`` per rule): the reference for
+    build-time comparisons."""
+    return _ctrl().ControlSystem(rules)
+
+
+def library_step(rb: RuleBase) -> Any:
+    """A function ``step(values)`` running plain scikit-fuzzy as documented (``ControlSystem(rules)``
+    + ``compute()`` per output, no workarounds besides silencing the NumPy 2.4 warning): the
+    reference for speed comparisons."""
+    ctrl = _ctrl()
+    sims = [ctrl.ControlSystemSimulation(ctrl.ControlSystem(skfuzzy_rules(rb, o))) for o in rb.outputs]
+
+    def step(values: Mapping[str, float]) -> dict[str, float]:
+        out = {}
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", category=DeprecationWarning)
+            for sim in sims:
+                for a in sim.ctrl.antecedents:
+                    sim.input[a.label] = values[a.label]
+                sim.compute()
+                out.update(sim.output)
+        return out
+    return step

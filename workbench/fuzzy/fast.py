@@ -138,10 +138,10 @@ class FastEngine:
             return out
         out = {}
         for output, inputs, bounds, system, table in self._plan:
-            x = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
-            y = lookup(table, x) if table is not None else math.nan
+            xs = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
+            y = lookup(table, xs) if table is not None else math.nan
             if y != y:  # NaN: no table, or a corner where no rule fired → exact
-                y = evaluate(system, x)[0]
+                y = evaluate(system, xs)[0]
             out[output] = y
         return out
 

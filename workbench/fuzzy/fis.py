@@ -140,15 +140,15 @@ def loads_fis(text: str, source: str = "fis") -> RuleBase:
     if len(rule_lines) != n_rules:
         problems.append(Problem(source, "[Rules]", f"NumRules={n_rules} but {len(rule_lines)} rule lines (file truncated?)"))
     for line, text in rule_lines:
-        m = _RULE.match(text)
-        if not m:
+        rm = _RULE.match(text)
+        if not rm:
             problems.append(Problem(source, f"line {line}", f"expected 'i1 i2 ..., o1 ... (weight) : 1|2', got {text!r}"))
             continue
-        ins, outs = [int(float(x)) for x in m.group(1).split()], [int(float(x)) for x in m.group(2).split()]
+        ins, outs = [int(float(x)) for x in rm.group(1).split()], [int(float(x)) for x in rm.group(2).split()]
         if len(ins) != n_in or len(outs) != n_out:
             problems.append(Problem(source, f"line {line}", f"expected {n_in} input and {n_out} output indices"))
             continue
-        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(m.group(3)), "join": "and" if m.group(4) == "1" else "or"}
+        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(rm.group(3)), "join": "and" if rm.group(4) == "1" else "or"}
         for kind, idx, target in (("Input", ins, "if"), ("Output", outs, "then")):
             for k, i in enumerate(idx):
                 if i == 0:

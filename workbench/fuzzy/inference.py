@@ -21,14 +21,14 @@ where scikit-fuzzy silently drops the output.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from workbench.fuzzy.definition import RuleBase, parse_clause
 from workbench.fuzzy.membership import sample, universe
 
-Op = Callable[[np.ndarray, np.ndarray], np.ndarray]
+Op = Callable[[Any, Any], Any]
 
 
 def probabilistic_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -136,7 +136,7 @@ def compile_systems(rb: RuleBase) -> list[System]:
     return systems
 
 
-def fuzzify(system: System, values: Sequence[float] | np.ndarray) -> list[np.ndarray]:
+def fuzzify(system: System, values: Sequence[Any]) -> list[np.ndarray]:
     """Memberships of every input term, (terms, points), for inputs ``values`` (clipped to the universes)."""
     out = []
     for u, mf, x in zip(system.in_universe, system.in_mf, values):
@@ -262,7 +262,7 @@ def _centroid_chunk(system: System, pts: list[np.ndarray]) -> np.ndarray:
     acts = activations(system, fuzzify(system, pts))          # (rules, P)
     x, n = system.out_universe, len(system.out_universe)
     rows = sorted({r.term for r in system.rules})
-    cut = {}
+    cut: dict[int, np.ndarray] = {}
     for rule, a in zip(system.rules, acts):
         cut[rule.term] = a if rule.term not in cut else system.accumulate(a, cut[rule.term])
     P = acts.shape[1]

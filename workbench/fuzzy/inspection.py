@@ -145,10 +145,10 @@ def figure_data(rb: RuleBase, at: Mapping[str, float] | None = None, points: int
                     cells[(pos[0][0], pos[1][0])] = system.out_terms[rule.term]
             data.matrices.append({"output": system.output, "rows": system.inputs[0], "cols": system.inputs[1],
                                   "row_terms": system.in_terms[0], "col_terms": system.in_terms[1], "cells": cells})
-        x = [min(max(at[name], lo), hi) for name, (lo, hi) in zip(system.inputs, system.bounds)]
-        value, acts = evaluate(system, x)
+        xs = [min(max(at[name], lo), hi) for name, (lo, hi) in zip(system.inputs, system.bounds)]
+        value, acts = evaluate(system, xs)
         grid, agg = aggregate(system, cuts(system, acts)) if np.any(acts > 0) else (system.out_universe, np.zeros_like(system.out_universe))
-        data.firing.append({"output": system.output, "at": dict(zip(system.inputs, x)),
+        data.firing.append({"output": system.output, "at": dict(zip(system.inputs, xs)),
                             "rules": [(r.label, float(a)) for r, a in zip(system.rules, acts)],
                             "x": system.out_universe, "terms": {system.out_terms[t]: system.out_mf[t] for t in system.used},
                             "grid": grid, "set": agg, "value": value, "unit": rb.outputs[system.output].unit})

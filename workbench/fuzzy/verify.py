@@ -30,7 +30,7 @@ def sample_inputs(rb: RuleBase, n_random: int, seed: int = 0) -> list[dict[str, 
             for q in t.params:
                 edges.update({q, q + 1e-9 * (hi - lo), q - 1e-9 * (hi - lo)})
         for e in sorted(edges):
-            p = {m: float(rng.uniform(*rb.inputs[m].universe)) for m in names}
+            p = {m: float(rng.uniform(rb.inputs[m].universe[0], rb.inputs[m].universe[1])) for m in names}
             p[n] = float(e)
             points.append(p)
     return points
