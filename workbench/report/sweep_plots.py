@@ -70,7 +70,8 @@ def plot_metric_lines(ax: "Axes", runs: "pd.DataFrame", x: str, metric: str, gro
 
         ax.set_xscale("log")
         ticks = np.unique(runs[x].dropna().to_numpy(dtype=float))
-        if 0 < len(ticks) <= 12:
+        low, high = ax.get_xlim()
+        if 0 < len(ticks) <= 12 and high / low < 100:  # value ticks only when they cannot crowd
             ax.set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=8)
             ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(x)
