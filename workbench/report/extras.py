@@ -52,8 +52,11 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) ->
     lines = ["Frozen-time closed loop A(k) − B·K(k) of the linearised error model (Eq. 25) at every step along "
              "the reference: the MPC's own gain, and for the other controllers a numerical linearisation of their law. "
              "Spectral radius ≥ 1 marks a step where the frozen loop is not contracting; shaded spans are where "
-             "(A(k), B) loses controllability (v_r = ω_r = 0, e.g. at Eq. 30's cusps)."]
-    rows = ["| scenario | controller | steps with ρ ≥ 1 | max ρ | steps not controllable |", "|---|---|---|---|---|"]
+             "(A(k), B) loses controllability (v_r = ω_r = 0, e.g. at Eq. 30's cusps). A law that is not differentiable at "
+             "zero error has no linearisation there: the paper's fuzzy law takes the heading error atan2(e2, e1), which "
+             "jumps at e = 0, so its spectral radius at such steps is a finite-difference artefact, not a stability verdict."]
+    rows = ["| scenario | controller | steps with ρ ≥ 1 | max ρ | steps not controllable | steps where the law is not differentiable |",
+            "|---|---|---|---|---|---|"]
     seen: set[tuple[str, str]] = set()
     for r in planned:
         if r.spec.type in ("fuzzy",) and r.options.get("engine") == "skfuzzy":
@@ -77,6 +80,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) ->
         art.make(name, art.key("stability", r.key), draw)
         c = read_table(folder / csv)
         rows.append(f"| {r.scenario.name} | {r.label} | {int(np.sum(c['unstable']))} | {float(np.max(c['spectral_radius'])):.4g} | "
-                    f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} |")
+                    f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} | "
+                    f"{int(np.sum(~np.asarray(c.get('differentiable', np.ones(1, bool)), dtype=bool)))} |")
         lines.append(f"![{name}]({png})")
     return [("Stability along the reference", "\n\n".join([lines[0], "\n".join(rows), *lines[1:]]))]

@@ -14,8 +14,9 @@ LOWER_IS_BETTER = ("total_error", "iae", "ise", "rms_error", "max_error", "settl
                    "mean_error_after_transient", "control_effort", "limited_share")
 
 
-def winners(runs: "pd.DataFrame", metrics: list[str]) -> list[dict[str, Any]]:
-    """For each scenario and metric, the controller with the lowest value."""
+def winners(runs: "pd.DataFrame", metrics: list[str], rel_tol: float = 1e-6) -> list[dict[str, Any]]:
+    """For each scenario and metric, the controller(s) with the lowest value (ties within
+    ``rel_tol`` are all listed)."""
     out = []
     df = runs.copy()
     df["scenario"], df["controller"] = df["scenario"].astype(str), df["controller"].astype(str)
@@ -26,9 +27,27 @@ def winners(runs: "pd.DataFrame", metrics: list[str]) -> list[dict[str, Any]]:
             g = group.dropna(subset=[m])
             if g.empty:
                 continue
-            best = g.loc[g[m].idxmin()]
-            out.append({"scenario": scenario, "metric": m, "winner": best["controller"], "value": float(best[m])})
+            best = float(g[m].min())
+            tied = g[g[m] <= best + rel_tol * max(abs(best), 1e-12)]["controller"].tolist()
+            out.append({"scenario": scenario, "metric": m, "winner": " = ".join(tied), "value": best})
     return out
+
+
+def _head_to_head(here: "pd.DataFrame", a: str, b: str, metrics: list[str]) -> list[str]:
+    """Which of controllers ``a`` and ``b`` is lower on each metric."""
+    lines = ["| metric | " + a + " | " + b + " | lower |", "|---|---|---|---|"]
+    for m in metrics:
+        if m not in LOWER_IS_BETTER or m not in here:
+            continue
+        va, vb = float(here.loc[a, m]), float(here.loc[b, m])
+        if va != va or vb != vb:
+            lower = "–"
+        elif abs(va - vb) <= 1e-9 * max(abs(va), abs(vb), 1e-12):
+            lower = "tie"
+        else:
+            lower = a if va < vb else b
+        lines.append(f"| {m} | {va:.4g} | {vb:.4g} | {lower} |")
+    return lines
 
 
 def paper_versus_workbench(runs: "pd.DataFrame", paper: "PaperNumbers", scenario: str, metrics: list[str],
@@ -57,8 +76,18 @@ def paper_versus_workbench(runs: "pd.DataFrame", paper: "PaperNumbers", scenario
                 lines.append(f"- **Processing time** ({c} vs {slow}, per-step medians): {c} is {ratio if ratio > 1 else 1 / ratio:.3g}× "
                              f"{word} than {slow} here; the paper reports {fast} {ratio_paper:.3g}× faster "
                              f"({paper.processing_time_s[fast]:g} s vs {paper.processing_time_s[slow]:g} s, per step or per run is not stated).")
-    for w in winners(df, metrics):
-        lines.append(f"- `{w['scenario']}` · {w['metric']}: lowest is **{w['winner']}** ({w['value']:.4g}).")
+    if len(labels) >= 2:
+        a, b = labels[0], labels[1]
+        for name in dict.fromkeys(df["scenario"]):
+            there = df[df["scenario"] == name].set_index("controller")
+            if a in there.index and b in there.index:
+                te_a, te_b = float(there.loc[a, "total_error"]), float(there.loc[b, "total_error"])
+                lines += ["", f"Head to head on `{name}` ({a} vs {b}; the paper finds {min(paper.table4, key=lambda k: paper.table4[k])} "
+                          f"better on tracking error; here {a if te_a < te_b else b} has the lower total_error):", ""]
+                lines += _head_to_head(there, a, b, metrics)
+    lines += ["", "Lowest value of each metric among all controllers, per scenario:", "",
+              "| scenario | metric | lowest | value |", "|---|---|---|---|"]
+    lines += [f"| {w['scenario']} | {w['metric']} | {w['winner']} | {w['value']:.4g} |" for w in winners(df, metrics)]
     lines.append("")
     lines.append("Choices that can explain a difference from the paper (each is ours, not the paper's):")
     lines.append("")
