@@ -9,6 +9,7 @@ stand in and the note says so.
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -55,12 +56,14 @@ def suite(quick: bool) -> list[Figure]:
         spec = Path(tmp) / "bench.toml"
         spec.write_text(_SPEC.format(scenario=scenario.as_posix(), controllers=", ".join(f'"{n}"' for n in names),
                                      samples=runs // len(names)), encoding="utf-8")
-        two, ok2 = _wall(spec, Path(tmp) / "two", 2)
+        load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
         one, ok1 = _wall(spec, Path(tmp) / "one", 1)
+        two, ok2 = _wall(spec, Path(tmp) / "two", 2)
     label = f"{runs} closed-loop runs (301 steps, {note}), 2 local workers"
     return [
-        Figure(f"sweep: {label}", two, "s", target="<= 30 s" if runs == 1000 else "", 
+        Figure(f"sweep: {label}", two, "s", target="<= 30 s" if runs == 1000 else "",
                target_met=(two <= 30.0) if runs == 1000 else None, note=f"{ok2} ok; includes cluster start-up and runs.csv"),
         Figure(f"sweep: same {runs} runs in-process (1 worker)", one, "s", note=f"{ok1} ok"),
-        Figure("sweep: speed-up of 2 workers over 1", one / two, "x", note="machine has 2 cores, shared"),
+        Figure("sweep: speed-up of 2 workers over 1", one / two, "x",
+               note=f"{os.cpu_count()} cores, 1-min load average {load:.1f} at the start (shared machine)"),
     ]

@@ -123,8 +123,9 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
         elif n > 1:
             from distributed import Client, LocalCluster
 
+            # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
             mode = f"local cluster ({n} {'processes' if processes else 'threads'})"
         else:
