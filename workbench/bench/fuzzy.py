@@ -80,6 +80,13 @@ def suite(quick: bool) -> list[Figure]:
     step = float(simulate(loaded, ctl, ref).metrics["compute_time_median_s"])
     figs.append(Figure("fuzzy_controller_step_paper", step * 1e6, "µs", "<= 10 µs", step <= 10e-6,
                        "whole controller step in the 301-step paper run (errors, engine, policy), median"))
+    from workbench.fuzzy.verify import compare
+
+    for path in sorted(RULEBASE.parent.glob("*.toml")):
+        for out, r in compare(load(path), n_random=300 if quick else 2000, seed=0).items():
+            figs.append(Figure(f"fuzzy_agreement_{path.stem}_{out}", r["relative"], "of range", "", None,
+                               f"max |fast - skfuzzy| = {r['max_abs']:.3g} over {r['points']} random+edge inputs; "
+                               f"table bound {r['table_bound']:.3g}; no-rule-fired mismatches {r['fired_mismatch']}"))
     big = generated_rulebase()
     rules = skfuzzy_rules(big, "omega")
     n = len(rules)

@@ -3,7 +3,8 @@
 For every output system with one or two inputs, the exact evaluator
 (:mod:`workbench.fuzzy.inference`, which replicates scikit-fuzzy) is tabulated on a grid that
 contains every sample of the input universes, refined ``inference.lookup_refinement`` times
-(fewer when the grid would exceed :data:`MAX_TABLE_POINTS`). A step interpolates the table
+(at least :data:`MIN_REFINEMENT_1D` times for one input; fewer when the grid would exceed
+:data:`MAX_TABLE_POINTS`). A step interpolates the table
 (linear or bilinear) in plain Python. Table points where no rule fires hold NaN; a cell with a
 NaN corner is evaluated exactly, so "no rule fired" is never interpolated away. The worst-case
 interpolation error is measured at build time on the cell centres (all of them in 1-D, a
@@ -23,7 +24,9 @@ from workbench.fuzzy.definition import RuleBase
 from workbench.fuzzy.inference import System, compile_systems, evaluate, evaluate_many
 
 #: largest table (grid points) built for one system.
-MAX_TABLE_POINTS = 45_000
+MAX_TABLE_POINTS = 250_000
+#: single-input tables are cheap: they are refined at least this much.
+MIN_REFINEMENT_1D = 16
 #: cells checked for the error bound of a 2-D table.
 BOUND_SAMPLES = 3_000
 
@@ -45,6 +48,8 @@ def build_table(system: System, refinement: int) -> Table | None:
     if dims not in (1, 2):
         return None
     n0 = len(system.in_universe[0])
+    if dims == 1:
+        refinement = max(refinement, MIN_REFINEMENT_1D)
     while refinement > 1 and ((n0 - 1) * refinement + 1) ** dims > MAX_TABLE_POINTS:
         refinement -= 1
     axes = [np.linspace(u[0], u[-1], (len(u) - 1) * refinement + 1) for u in system.in_universe]
