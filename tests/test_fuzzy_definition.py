@@ -16,6 +16,7 @@ from workbench.fuzzy.definition import SCHEMA_PATH, check_file, dumps, json_sche
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((ROOT / "rulebases").glob("*.toml"))
 PAPER = (ROOT / "rulebases" / "paper.toml").read_text()
+NAME_LINE = PAPER.splitlines().index('name = "paper"') + 1
 
 
 def broken(tmp_path: Path, old: str, new: str, name: str = "bad.toml") -> Path:
@@ -33,7 +34,7 @@ def messages(path: Path) -> list[str]:
 
 # (case, text in paper.toml, replacement, expected fragment of one located message)
 BAD = [
-    ("toml syntax", 'name = "paper"', 'name = "paper', "line 20, column 14: TOML syntax error"),
+    ("toml syntax", 'name = "paper"', 'name = "paper', f"line {NAME_LINE}, column 14: TOML syntax error"),
     ("unknown top key", 'author = "WMR', 'autor = "WMR', "autor: unknown key 'autor' (did you mean 'author'?)"),
     ("unknown nested key", 'signal = "range_error"', 'signl = "range_error"',
      "inputs.range_error.signl: unknown key 'signl' (did you mean 'signal'?)"),
