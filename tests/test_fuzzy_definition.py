@@ -11,7 +11,7 @@ import pytest
 import tomllib
 
 from workbench.errors import InputError
-from workbench.fuzzy.definition import SCHEMA_PATH, check_file, dumps, json_schema_text, load, loads
+from workbench.fuzzy.definition import SCHEMA_PATH, check_file, dump, dumps, json_schema_text, load, loads
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((ROOT / "rulebases").glob("*.toml"))
@@ -103,10 +103,12 @@ def test_warnings_are_located_and_do_not_stop(tmp_path: Path, old: str, new: str
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])
-def test_shipped_rulebase_checks_clean_and_round_trips(path: Path) -> None:
+def test_shipped_rulebase_checks_clean_and_round_trips(path: Path, tmp_path: Path) -> None:
     assert check_file(path) == []
     rb = load(path)
     assert loads(dumps(rb)) == rb
+    dump(rb, tmp_path / "copy.toml")
+    assert load(tmp_path / "copy.toml") == rb
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.name for p in SHIPPED])

@@ -176,6 +176,13 @@ def dumps(rb: RuleBase) -> str:
     return tomli_w.dumps(to_data(rb))
 
 
+def dump(rb: RuleBase, path: str | Path) -> None:
+    """Write the rule base as TOML (atomically); ``load(path) == rb``."""
+    from workbench.files import write_text_atomic
+
+    write_text_atomic(path, dumps(rb))
+
+
 def check_file(path: Path) -> list[Problem]:
     """``workbench check`` for rule bases (``.toml`` or ``.fis``): raise errors, return warnings."""
     from workbench.fuzzy.checks import semantic_problems

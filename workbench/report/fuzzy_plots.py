@@ -90,6 +90,18 @@ def plot_activations(ax: Any, rules: list[tuple[str, float]]) -> Any:
     return bars
 
 
+def _crowded(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
+    """An x range to zoom into when most term peaks sit in a small part of the universe."""
+    peaks = sorted(float(x[int(np.argmax(mf))]) for mf in terms.values())
+    if len(peaks) < 3:
+        return None
+    span = float(x[-1] - x[0])
+    inner = peaks[-2] - peaks[0]
+    if inner > 0.25 * span:
+        return None
+    return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
+
+
 def write_figures(data: Any, out: Path) -> list[Path]:
     """Draw every figure of ``data`` (a FigureData) as PNG files in ``out``; returns the paths."""
     import matplotlib
@@ -108,8 +120,13 @@ def write_figures(data: Any, out: Path) -> list[Path]:
         paths.append(path)
 
     for v in data.variables:
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        plot_memberships(ax, v["x"], v["terms"], v["name"], v["unit"])
+        zoom = _crowded(v["x"], v["terms"])
+        fig, axes = plt.subplots(1, 2 if zoom else 1, figsize=(12 if zoom else 7, 3.2), squeeze=False)
+        plot_memberships(axes[0][0], v["x"], v["terms"], v["name"], v["unit"])
+        if zoom:
+            plot_memberships(axes[0][1], v["x"], v["terms"], v["name"], v["unit"])
+            axes[0][1].set_xlim(*zoom)
+            axes[0][1].set_title(f"{v['name']}, zoomed")
         save(fig, f"mf_{v['kind']}_{v['name']}")
     for c in data.curves:
         fig, ax = plt.subplots(figsize=(6, 4) if len(c["inputs"]) == 2 else (6, 3.2))
