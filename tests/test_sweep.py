@@ -219,3 +219,12 @@ def test_report_is_written_from_the_csvs(tmp_path):
     assert {p.name for p in paths} == {"report.md", "small.png", "summary.csv"}
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "6 of 6 runs present (6 ok, 0 failed)" in text and "| samson |" in text
+
+
+def test_cli_runs_on_two_local_worker_processes_with_a_progress_summary(tmp_path, cli):
+    out = tmp_path / "out"
+    r = cli("sweep", str(_spec(tmp_path)), "--out", str(out), "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    assert "6 ok, 0 failed, 0 already done, 0 not run" in r.stdout and "local cluster (2 processes)" in r.stdout
+    assert "ok 6  failed 0  remaining 0" in r.stderr           # the progress bar's last state
+    assert (out / "report.md").exists() and len(pd.read_csv(out / "runs.csv")) == 6

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from workbench.errors import InputError, Problem
-from workbench.sweep.plan import Plan, Task, plan
+from workbench.sweep.plan import Task, plan
 from workbench.sweep.spec import read_spec
 from workbench.sweep.store import Store
 from workbench.sweep.worker import _row, run_chunk
@@ -82,7 +82,7 @@ def chunks(tasks: list[Task], workers: int, largest: int = 25) -> list[list[Task
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
-def _local(plan_: Plan, pending: list[Task], record: bool) -> Iterator[list[dict[str, Any]]]:
+def _local(pending: list[Task], record: bool) -> Iterator[list[dict[str, Any]]]:
     for chunk in chunks(pending, 1, largest=25):
         yield run_chunk(chunk, record)
 
@@ -138,7 +138,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
         record = spec.spec.record_steps
         state = Progress(0, 0, len(pending), skipped, 0.0)
         t0 = time.perf_counter()
-        batches = _dask(client, pending, record, n) if client is not None else _local(the_plan, pending, record)
+        batches = _dask(client, pending, record, n) if client is not None else _local(pending, record)
         for outcomes in batches:
             store.append(outcomes)
             failed = sum(o["row"]["status"] != "ok" for o in outcomes)
