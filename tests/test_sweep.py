@@ -116,6 +116,11 @@ def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch
     bad = runs[runs.status == "failed"]
     assert (bad["controllers.flaky.fail"]).all() and bad["error"].str.contains("ZeroDivisionError: boom").all()
     assert runs.loc[runs.status == "ok", "total_error"].notna().all()
+    again = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=1)
+    assert (again.skipped, again.ok, again.failed) == (4, 0, 0)          # failed runs count as finished
+    retried = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=1, retry_failed=True)
+    assert (retried.skipped, retried.failed) == (2, 2)
+    assert len(pd.read_csv(tmp_path / "out" / "runs.csv")) == 4
 
 
 def test_other_specs_results_are_refused_unless_forced(tmp_path):

@@ -18,6 +18,7 @@ from workbench.cli import cli
               help="Submit to an existing Dask scheduler, e.g. tcp://host:8786 (default: a local cluster).")
 @click.option("--workers", type=int, default=None, help="Local worker processes (default: one per core); 1 runs in-process.")
 @click.option("--force", is_flag=True, help="Replace results of a different spec in the output folder.")
+@click.option("--retry-failed", is_flag=True, help="On resume, run the failed runs again (their old rows are removed).")
 @click.option("--limit", type=int, default=None, help="Run at most this many of the remaining runs (a quick look).")
 @click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
               help="Run these controllers instead of the spec's (repeatable).")
@@ -25,7 +26,8 @@ from workbench.cli import cli
               help="Result files: tidy CSVs (default) or Parquet parts for large sweeps (needs pyarrow).")
 @click.option("--report/--no-report", default=True, help="Write the sweep report (figures and tables) afterwards.")
 @click.option("--report-only", is_flag=True, help="Only (re)write the report of the output folder, from its CSVs.")
-def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, limit: int | None,
+def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, retry_failed: bool,
+          limit: int | None,
           controllers: tuple[str, ...], fmt: str, report: bool, report_only: bool) -> None:
     """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster."""
     from rich.console import Console
@@ -52,7 +54,7 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
 
         try:
             summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
-                                controllers=list(controllers) or None, fmt=fmt, progress=show,
+                                controllers=list(controllers) or None, fmt=fmt, progress=show, retry_failed=retry_failed,
                                 command=" ".join(["workbench", *sys.argv[1:]]))
         finally:
             bar.stop()

@@ -105,7 +105,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
               scheduler: str | None = None, force: bool = False, limit: int | None = None,
               controllers: list[str] | None = None, fmt: str = "csv", processes: bool = True,
               progress: Callable[[Progress], None] | None = None, command: str = "",
-              connect_timeout: float = 5.0) -> Summary:
+              connect_timeout: float = 5.0, retry_failed: bool = False) -> Summary:
     """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module docstring."""
     spec = read_spec(spec_path)
     the_plan = plan(spec, controllers)
@@ -130,7 +130,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
             mode = f"local cluster ({n} {'processes' if processes else 'threads'})"
         else:
             mode = "in-process"
-        done = store.open(force, command)
+        done = store.open(force, command, retry_failed)
         pending = [t for t in the_plan.tasks if t.run_id not in done]
         skipped = len(the_plan.tasks) - len(pending)
         if limit is not None:

@@ -75,8 +75,9 @@ class Store:
                                      f"({old.get('spec', '?')}, key {str(old.get('spec_key'))[:12]}); choose another "
                                      "folder or pass --force to replace them"))
 
-    def open(self, force: bool, command: str) -> set[str]:
-        """Prepare the folder (replacing owned files if ``force``); the run ids already finished."""
+    def open(self, force: bool, command: str, retry_failed: bool = False) -> set[str]:
+        """Prepare the folder (replacing owned files if ``force``); the run ids already finished.
+        With ``retry_failed`` the rows of failed runs are removed first, so those runs run again."""
         if force:
             for name in OWNED:
                 p = self.out / name
@@ -94,7 +95,23 @@ class Store:
             "axes": [{"column": a.column, "location": a.location, "random": a.random} for a in spec.spec.axes],
             "samples": spec.spec.samples, "report": spec.spec.report.model_dump(mode="json")},
             indent=2, sort_keys=True) + "\n")
+        if retry_failed and self.fmt == "csv" and (self.out / "runs.csv").exists():
+            self._drop_failed(self.out / "runs.csv")
         return self._done() if self.fmt == "csv" else self._done_parquet()
+
+    @staticmethod
+    def _drop_failed(runs: Path) -> None:
+        _cut_partial_line(runs)
+        with open(runs, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+        if not rows or "status" not in rows[0]:
+            return
+        col = rows[0].index("status")
+        kept = [rows[0]] + [r for r in rows[1:] if r and r[col] != "failed"]
+        if len(kept) < len(rows):
+            from workbench.files import write_atomic
+
+            write_atomic(runs, lambda fh: csv.writer(fh, lineterminator="\n").writerows(kept))
 
     def _done(self) -> set[str]:
         runs, steps = self.out / "runs.csv", self.out / "steps.csv"
