@@ -7,8 +7,9 @@ contains every sample of the input universes, refined ``inference.lookup_refinem
 :data:`MAX_TABLE_POINTS`). A step interpolates the table
 (linear or bilinear) in plain Python. Table points where no rule fires hold NaN; a cell with a
 NaN corner is evaluated exactly, so "no rule fired" is never interpolated away. The worst-case
-interpolation error is measured at build time on the cell centres (all of them in 1-D, a
-deterministic sample in 2-D) and reported as ``error_bound``. Systems with more inputs are
+interpolation error is measured at build time on the cell centres (all of them in 1-D; in 2-D
+a deterministic sample of cells, at the centre and at one random point inside each) and
+reported as ``error_bound``. Systems with more inputs are
 evaluated exactly on every call.
 """
 
@@ -64,7 +65,8 @@ def build_table(system: System, refinement: int) -> Table | None:
 
 
 def _bound(system: System, table: Table, axes: list[np.ndarray]) -> float:
-    """Max |table − exact| at cell centres (all in 1-D, a fixed sample in 2-D)."""
+    """Max |table − exact| at cell centres (all of them in 1-D; in 2-D a fixed sample of cells, at
+    their centres and at one random point inside each)."""
     if len(axes) == 1:
         points = [((axes[0][:-1] + axes[0][1:]) / 2.0)]
     else:
@@ -72,7 +74,9 @@ def _bound(system: System, table: Table, axes: list[np.ndarray]) -> float:
         k = min(BOUND_SAMPLES, (len(axes[0]) - 1) * (len(axes[1]) - 1))
         i = rng.integers(0, len(axes[0]) - 1, k)
         j = rng.integers(0, len(axes[1]) - 1, k)
-        points = [(axes[0][i] + axes[0][i + 1]) / 2.0, (axes[1][j] + axes[1][j + 1]) / 2.0]
+        u, v = rng.random(k), rng.random(k)   # centres of k cells and k points anywhere in cells
+        points = [np.concatenate([(axes[0][i] + axes[0][i + 1]) / 2.0, axes[0][i] + u * (axes[0][i + 1] - axes[0][i])]),
+                  np.concatenate([(axes[1][j] + axes[1][j + 1]) / 2.0, axes[1][j] + v * (axes[1][j + 1] - axes[1][j])])]
     exact = evaluate_many(system, points)
     worst = 0.0
     for k in range(points[0].size):
