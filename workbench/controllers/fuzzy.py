@@ -45,15 +45,26 @@ def default_rulebase() -> Path:
     return local if local.exists() else Path(workbench.__file__).resolve().parents[1] / "rulebases/paper.toml"
 
 
+#: Fast engines already compiled in this process, by rule-base content. A FastEngine holds only
+#: immutable tables, so runs of the same rule base (several scenarios in one report, sweep points)
+#: share one instead of tabulating again (the tables take most of a fast controller's build time).
+_FAST_ENGINES: dict[str, Any] = {}
+
+
 def make_engine(rb: Any, engine: str, source: str) -> Any:
-    """The named inference engine for rule base ``rb``."""
+    """The named inference engine for rule base ``rb`` (fast engines shared by content)."""
     if engine == "skfuzzy":
         from workbench.fuzzy.build import SkfuzzyEngine
 
         return SkfuzzyEngine(rb, source)
     from workbench.fuzzy.fast import FastEngine
 
-    return FastEngine(rb)
+    key = rb.model_dump_json()
+    if key not in _FAST_ENGINES:
+        if len(_FAST_ENGINES) >= 64:
+            _FAST_ENGINES.pop(next(iter(_FAST_ENGINES)))
+        _FAST_ENGINES[key] = FastEngine(rb)
+    return _FAST_ENGINES[key]
 
 
 class FuzzyController:

@@ -31,7 +31,8 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
             if "control_surfaces" not in wanted:
                 data.curves, data.matrices = [], []
             data.firing = []
-            return [str(p.relative_to(folder)) for p in write_figures(data, folder / "figures")]
+            pngs = write_figures(data, folder / "figures", svg=True)
+            return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
 
         files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
         lines = [f"Rule base `{Path(path).name}` ({rb.name}): {rb.description.strip()}",

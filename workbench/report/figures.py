@@ -36,7 +36,7 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str) -> list[Any]:
     return h
 
 
-def _figure(width: float, height: float, left: float = 0.75, right: float = 0.2, bottom: float = 0.55, top: float = 0.4,
+def new_figure(width: float, height: float, left: float = 0.75, right: float = 0.2, bottom: float = 0.55, top: float = 0.4,
             hspace: float = 0.12) -> Figure:
     """A figure with fixed margins in inches: no layout engine, so saving PNG and SVG lays out
     nothing (tight/constrained layout costs most of a report's drawing time)."""
@@ -57,7 +57,7 @@ def _log_axis(ax: "Axes") -> None:
 
 def figure_path(run: "pd.DataFrame", label: str, scenario: str) -> Figure:
     """Path followed by one controller against the reference (paper Figs. 10–11)."""
-    fig = _figure(5.2, 4.4)
+    fig = new_figure(5.2, 4.4)
     ax = fig.subplots()
     plot_path(ax, run, label)
     ax.set_title(f"{label} — {scenario}")
@@ -82,7 +82,7 @@ def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None
 
 
 def figure_compute_time(steps: "pd.DataFrame", scenario: str, ts: float) -> Figure:
-    fig = _figure(8, 3.8)
+    fig = new_figure(8, 3.8)
     ax = fig.subplots()
     plot_compute_time(ax, steps, ts)
     ax.set_title(f"Processing time per step — {scenario}")
@@ -109,7 +109,7 @@ def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, ome
 
 def figure_commands(run: "pd.DataFrame", label: str, scenario: str, s_max: float, omega_max: float) -> Figure:
     """v and ω of one controller against their limits (paper Figs. 14–15)."""
-    fig = _figure(6.4, 4.6, left=0.8)
+    fig = new_figure(6.4, 4.6, left=0.8)
     axes = fig.subplots(2, 1, sharex=True)
     plot_commands(axes, run, s_max, omega_max)
     axes[0].set_title(f"{label} — {scenario}")
@@ -131,7 +131,7 @@ def plot_errors(ax: "Axes", steps: "pd.DataFrame") -> list[Any]:
 
 
 def figure_errors(steps: "pd.DataFrame", scenario: str) -> Figure:
-    fig = _figure(8, 3.8)
+    fig = new_figure(8, 3.8)
     ax = fig.subplots()
     plot_errors(ax, steps)
     ax.set_title(f"Position error, all controllers — {scenario}")

@@ -102,47 +102,40 @@ def _crowded(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float]
     return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
 
 
-def write_figures(data: Any, out: Path) -> list[Path]:
-    """Draw every figure of ``data`` (a FigureData) as PNG files in ``out``; returns the paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def write_figures(data: Any, out: Path, svg: bool = False) -> list[Path]:
+    """Draw every figure of ``data`` (a FigureData) as PNG (and SVG) files in ``out``; returns the
+    PNG paths. Figures use fixed margins and no pyplot state (see :func:`figures.new_figure`)."""
+    from workbench.report.figures import new_figure
 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
 
     def save(fig: Any, name: str) -> None:
         path = out / f"{data.name}_{name}.png"
-        fig.tight_layout()
         fig.savefig(path, dpi=110)
-        plt.close(fig)
+        if svg:
+            fig.savefig(path.with_suffix(".svg"))
         paths.append(path)
 
     for v in data.variables:
-        zoom = _crowded(v["x"], v["terms"])
-        fig, axes = plt.subplots(1, 2 if zoom else 1, figsize=(12 if zoom else 7, 3.2), squeeze=False)
-        plot_memberships(axes[0][0], v["x"], v["terms"], v["name"], v["unit"])
-        if zoom:
-            plot_memberships(axes[0][1], v["x"], v["terms"], v["name"], v["unit"])
-            axes[0][1].set_xlim(*zoom)
-            axes[0][1].set_title(f"{v['name']}, zoomed")
+        fig = new_figure(7, 3.2, top=0.35)
+        plot_memberships(fig.subplots(), v["x"], v["terms"], v["name"], v["unit"])
         save(fig, f"mf_{v['kind']}_{v['name']}")
     for c in data.curves:
-        fig, ax = plt.subplots(figsize=(6, 4) if len(c["inputs"]) == 2 else (6, 3.2))
         if len(c["inputs"]) == 1:
-            plot_curve(ax, c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"])
+            fig = new_figure(6, 3.2, top=0.35)
+            plot_curve(fig.subplots(), c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"])
         else:
-            plot_surface(ax, c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1], c["output"])
-            if c.get("fixed"):
-                ax.set_title(f"control surface of {c['output']} at " + ", ".join(f"{k} = {v:.3g}" for k, v in c["fixed"].items()))
+            fig = new_figure(6, 4, top=0.35, right=0.1)
+            plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1], c["output"])
         save(fig, f"curve_{c['output']}")
     for m in data.matrices:
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        plot_rule_matrix(ax, m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
+        fig = new_figure(6, 4.5, left=0.9, top=0.35)
+        plot_rule_matrix(fig.subplots(), m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
         save(fig, f"rules_{m['output']}")
     for f in data.firing:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [1, 2]})
+        fig = new_figure(10, 3.6, left=1.6, top=0.35)
+        a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 2], "wspace": 0.35})
         plot_activations(a1, f["rules"])
         at = ", ".join(f"{k} = {v:.4g}" for k, v in f["at"].items())
         a1.set_title(f"rule activations at {at}", fontsize=9)

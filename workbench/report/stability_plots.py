@@ -97,8 +97,10 @@ def plot_poles(ax: Axes, table: Table) -> list[Any]:
 def stability_figure(csv_path: str | Path, png_path: str | Path, title: str = "") -> Path:
     """Draw the two panels from ``csv_path`` and save them as ``png_path``."""
     table = read_table(csv_path)
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
-    ax_rho, ax_poles = fig.subplots(1, 2, width_ratios=[1.7, 1])
+    from workbench.report.figures import new_figure
+
+    fig = new_figure(11, 4.2, top=0.55 if title else 0.35)
+    ax_rho, ax_poles = fig.subplots(1, 2, width_ratios=[1.7, 1], gridspec_kw={"wspace": 0.25})
     plot_spectral_radius(ax_rho, table)
     plot_poles(ax_poles, table)
     if title:
