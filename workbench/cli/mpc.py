@@ -7,35 +7,24 @@ from pathlib import Path
 import click
 
 from workbench.cli import cli
+from workbench.cli.options import controller_options, gather_options
 
 
 @cli.command()
 @click.argument("scenario", type=click.Path(path_type=Path))
-@click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
-              help="Controller to analyse (repeatable): mpc, kanayama, samson, fuzzy, mpc_qp. Default: mpc.")
+@controller_options("mpc")
 @click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
               help="Output folder for stability_<controller>.csv and .png (default: runs/<scenario>/stability).")
-@click.option("--set", "sets", multiple=True, metavar="CONTROLLER.KEY=VALUE", help="Controller option (repeatable).")
-@click.option("--mpc", "mpc_settings", type=click.Path(path_type=Path), default=None,
-              help="MPC settings TOML (default: the documented defaults).")
-@click.option("--rulebase", type=click.Path(path_type=Path), default=None, help="Rule base of the fuzzy controller.")
 @click.option("--method", type=click.Choice(["euler", "zoh", "tustin"]), default="euler", show_default=True,
               help="Discretisation of the error model for controllers without their own (euler = Eq. 25).")
 def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, sets: tuple[str, ...],
-              mpc_settings: Path | None, rulebase: Path | None, method: str) -> None:
+              rulebase: Path | None, engine: str | None, mpc_settings: Path | None, method: str) -> None:
     """Spectral radius of A(k) − B·K(k) and controllability of (A(k), B) at every step of SCENARIO."""
-    from workbench.cli.options import parse_sets
     from workbench.files import check_writable_dir
     from workbench.report.stability_plots import stability_figure
     from workbench.stability import run_stability, write_csv
 
-    names = list(dict.fromkeys(controllers or ("mpc",)))
-    options = parse_sets(sets, names)
-    for name in names:
-        if name == "fuzzy" and rulebase is not None:
-            options.setdefault(name, {})["rulebase"] = str(rulebase)
-        if name.startswith("mpc") and mpc_settings is not None:
-            options.setdefault(name, {})["settings"] = str(mpc_settings)
+    names, options = gather_options(controllers, "mpc", sets, rulebase, engine, mpc_settings)
     out = check_writable_dir(out or Path("runs") / scenario.stem / "stability")
     loaded, tables = run_stability(scenario, names, options, method)
     for table in tables:

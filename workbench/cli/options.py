@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import math
 import tomllib
-from typing import Any
+from pathlib import Path
+from typing import Any, Callable, TypeVar
 
 from workbench.errors import InputError, Problem
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 def parse_value(text: str) -> Any:
@@ -44,3 +47,43 @@ def parse_sets(items: tuple[str, ...], controllers: list[str]) -> dict[str, dict
     if problems:
         raise InputError(problems)
     return out
+
+
+def controller_options(default: str) -> Callable[[F], F]:
+    """Click options shared by the commands that build controllers: ``--controller`` (repeatable),
+    ``--set``, ``--rulebase``, ``--engine`` and ``--mpc``."""
+    import click
+
+    def decorate(f: F) -> F:
+        for option in reversed([
+            click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
+                         help=f"Controller (repeatable): kanayama, samson, fuzzy, mpc, mpc_qp. Default: {default}."),
+            click.option("--set", "sets", multiple=True, metavar="CONTROLLER.KEY=VALUE",
+                         help="Controller option, e.g. kanayama.kx=2 (repeatable)."),
+            click.option("--rulebase", type=click.Path(path_type=Path), default=None,
+                         help="Rule base of the fuzzy controller (default rulebases/paper.toml)."),
+            click.option("--engine", type=click.Choice(["fast", "skfuzzy"]), default=None,
+                         help="Fuzzy inference engine: the verified fast evaluator (default) or scikit-fuzzy itself."),
+            click.option("--mpc", "mpc_settings", type=click.Path(path_type=Path), default=None,
+                         help="MPC settings TOML (default: the documented defaults)."),
+        ]):
+            f = option(f)
+        return f
+
+    return decorate
+
+
+def gather_options(controllers: tuple[str, ...], default: str, sets: tuple[str, ...], rulebase: Path | None,
+                   engine: str | None, mpc_settings: Path | None) -> tuple[list[str], dict[str, dict[str, Any]]]:
+    """Controller names (default ``default``) and their options from the shared CLI options."""
+    names = list(dict.fromkeys(controllers or (default,)))
+    options = parse_sets(sets, names)
+    for name in names:
+        if name == "fuzzy":
+            if rulebase is not None:
+                options.setdefault(name, {})["rulebase"] = str(rulebase)
+            if engine is not None:
+                options.setdefault(name, {})["engine"] = engine
+        if name.startswith("mpc") and mpc_settings is not None:
+            options.setdefault(name, {})["settings"] = str(mpc_settings)
+    return names, options

@@ -7,40 +7,22 @@ from pathlib import Path
 import click
 
 from workbench.cli import cli
+from workbench.cli.options import controller_options, gather_options
 
-DEFAULT_CONTROLLERS = ("kanayama",)
+DEFAULT_CONTROLLER = "kanayama"
 
 
 @cli.command()
 @click.argument("scenario", type=click.Path(path_type=Path))
-@click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
-              help="Controller to run (repeatable): kanayama, samson, fuzzy, mpc, mpc_qp. Default: kanayama.")
+@controller_options(DEFAULT_CONTROLLER)
 @click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
               help="Output folder for steps.csv, runs.csv and manifest.json (default: runs/<scenario>).")
-@click.option("--set", "sets", multiple=True, metavar="CONTROLLER.KEY=VALUE",
-              help="Controller option, e.g. kanayama.kx=2 (repeatable).")
-@click.option("--rulebase", type=click.Path(path_type=Path), default=None,
-              help="Rule base of the fuzzy controller (default rulebases/paper.toml).")
-@click.option("--engine", type=click.Choice(["fast", "skfuzzy"]), default=None,
-              help="Fuzzy inference engine: the verified fast evaluator (default) or scikit-fuzzy itself.")
-@click.option("--mpc", "mpc_settings", type=click.Path(path_type=Path), default=None,
-              help="MPC settings TOML (default: the documented defaults).")
 def run(scenario: Path, controllers: tuple[str, ...], out: Path | None, sets: tuple[str, ...],
         rulebase: Path | None, engine: str | None, mpc_settings: Path | None) -> None:
     """Simulate controllers on a SCENARIO file and write tidy CSVs."""
-    from workbench.cli.options import parse_sets
     from workbench.runner import run_scenario
 
-    names = list(dict.fromkeys(controllers or DEFAULT_CONTROLLERS))
-    options = parse_sets(sets, names)
-    for name in names:
-        if name == "fuzzy":
-            if rulebase is not None:
-                options.setdefault(name, {})["rulebase"] = str(rulebase)
-            if engine is not None:
-                options.setdefault(name, {})["engine"] = engine
-        if name.startswith("mpc") and mpc_settings is not None:
-            options.setdefault(name, {})["settings"] = str(mpc_settings)
+    names, options = gather_options(controllers, DEFAULT_CONTROLLER, sets, rulebase, engine, mpc_settings)
     out = out or Path("runs") / scenario.stem
     results = run_scenario(scenario, names, options, out, progress=lambda m: click.echo(m, err=True))
     for r in results:
