@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import math
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,11 +122,16 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
             client = connect(scheduler, connect_timeout)
             n, mode = max(1, len(client.scheduler_info().get("workers", {}))), f"scheduler {scheduler}"
         elif n > 1:
+            import dask
             from distributed import Client, LocalCluster
 
+            # Forked workers start with the workbench already imported; spawned ones spend seconds
+            # importing SciPy, python-control and scikit-fuzzy (about 7 s each on a shared 2-core VM).
+            method = "fork" if sys.platform == "linux" else dask.config.get("distributed.worker.multiprocessing-method")
             # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                                   silence_logs=logging.CRITICAL)
+            with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
+                                       silence_logs=logging.CRITICAL)
             client = Client(cluster)
             mode = f"local cluster ({n} {'processes' if processes else 'threads'})"
         else:
@@ -147,6 +153,46 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
             if progress:
                 progress(state)
         return Summary(out, len(the_plan.tasks), skipped, state.ok, state.failed, time.perf_counter() - t0, n, mode)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str | None = None,
+              record_steps: bool = False, processes: bool = True, progress: Callable[[Progress], None] | None = None,
+              connect_timeout: float = 5.0) -> dict[str, dict[str, Any]]:
+    """Run ``tasks`` on the sweep's execution layer (local cluster, ``scheduler`` or in-process for
+    ``workers=1``) without a spec or an output folder; returns run id → outcome
+    (``{"row": ..., "steps": ...}``, failures recorded as for a sweep). Used by ``workbench grade``."""
+    if workers is not None and workers < 1:
+        raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
+    pending = list({t.run_id: t for t in tasks}.values())
+    client = cluster = None
+    n = workers or (os.cpu_count() or 1)
+    try:
+        if scheduler:
+            client = connect(scheduler, connect_timeout)
+            n = max(1, len(client.scheduler_info().get("workers", {})))
+        elif n > 1 and len(pending) > 1:
+            from distributed import Client, LocalCluster
+
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
+                                   silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+        done: dict[str, dict[str, Any]] = {}
+        state = Progress(0, 0, len(pending), 0, 0.0)
+        t0 = time.perf_counter()
+        batches = _dask(client, pending, record_steps, n) if client is not None else _local(pending, record_steps)
+        for outcomes in batches:
+            done.update({o["row"]["run_id"]: o for o in outcomes})
+            failed = sum(o["row"]["status"] != "ok" for o in outcomes)
+            state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, state.total, 0,
+                             time.perf_counter() - t0)
+            if progress:
+                progress(state)
+        return done
     finally:
         if client is not None:
             client.close()
