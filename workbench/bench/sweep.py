@@ -44,6 +44,29 @@ def _wall(spec: Path, out: Path, workers: int) -> tuple[float, int]:
     return time.perf_counter() - t0, summary.ok
 
 
+def _spin(n: int) -> float:
+    """A pure-Python CPU loop; its wall time [s]."""
+    t0 = time.perf_counter()
+    total = 0
+    for i in range(n):
+        total += i
+    return time.perf_counter() - t0
+
+
+def parallel_ceiling(n: int = 5_000_000) -> float:
+    """Throughput of two CPU-bound processes at once over one alone on this machine [x] (about 2 on
+    two free cores; less when the cores are shared or are hyperthreads)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2) as pool:
+        list(pool.map(_spin, [1000, 1000]))           # start both processes first
+        alone = pool.submit(_spin, n).result()
+        t0 = time.perf_counter()
+        list(pool.map(_spin, [n, n]))
+        both = time.perf_counter() - t0
+    return 2.0 * alone / both
+
+
 def suite(quick: bool) -> list[Figure]:
     """The sweep figures (quick: 100 runs instead of 1000)."""
     names: list[str] = [n for n in ("fuzzy", "mpc") if n in available()]
@@ -66,4 +89,6 @@ def suite(quick: bool) -> list[Figure]:
         Figure(f"sweep: same {runs} runs in-process (1 worker)", one, "s", note=f"{ok1} ok"),
         Figure("sweep: speed-up of 2 workers over 1", one / two, "x",
                note=f"{os.cpu_count()} cores, 1-min load average {load:.1f} at the start (shared machine)"),
+        Figure("sweep: machine ceiling, 2 CPU-bound processes over 1", parallel_ceiling(), "x",
+               note="measured after the sweeps, a moment of the shared load: context, not a bound"),
     ]
