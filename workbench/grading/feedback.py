@@ -1,0 +1,164 @@
+"""What grading writes: per submission ``feedback.md``/``.html``/``.json`` and the path figures of the
+visible scenarios; for the class ``summary.csv`` and ``leaderboard.md``/``.html``. Every file is
+written atomically. Nothing written here names a hidden scenario, its file, seed or parameters,
+and no figure of a hidden scenario is drawn."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+from workbench.files import write_atomic, write_text_atomic
+from workbench.grading.submission import slug
+
+_STATUS = {
+    "valid": "graded", "invalid": "does not validate", "constraints": "breaks the exercise's constraints",
+    "empty": "empty file", "binary": "binary file", "too_large": "file too large", "not_rulebase": "not a rule base",
+    "unreadable": "cannot be read", "link": "symbolic link",
+}
+
+
+def _cell(text: str) -> str:
+    """Text safe inside a Markdown table cell.
+
+    Examples
+    --------
+    >>> _cell("a|b\\nc")
+    'a\\\\|b c'
+    """
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _code(text: str) -> str:
+    return "`" + text.replace("`", "'") + "`"
+
+
+def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
+    """The feedback page of one graded submission (``g``: a :class:`~workbench.grading.grade.Graded`)."""
+    sub, info = g.submission, ex.definition.exercise
+    lines = [f"# Feedback on {_code(sub.id)}", "", f"Exercise **{info.title}** (level {info.level}).", "",
+             f"**Score: {g.score:g} / {g.max_score:g}** ({100 * g.score / g.max_score:.0f} %)", ""]
+    if not sub.valid:
+        lines += ["## Not graded: what to fix first", "", f"Your file {sub.reason}.", ""]
+        lines += [f"- {_code(str(p))}" for p in sub.problems]
+        if sub.problems:
+            lines += ["", "Each line names the file, then the key (or line) that is wrong, then what is wrong. "
+                          f"Fix every line, run `workbench check {Path(sub.id).name}` until it prints `ok`, and hand it in again."]
+        lines += ["", "Every rubric item below scores 0 until the file validates.", ""]
+    lines += ["## Rubric", "", "| result | item | points | measured | required |", "|---|---|---|---|---|"]
+    for item in g.items:
+        mark = "passed" if item.earned > 0 else ("failed" if sub.valid else "not graded")
+        if not item.lines:
+            lines.append(f"| {mark} | {_cell(item.text)} | {item.earned:g} / {item.points:g} | | |")
+        for j, ln in enumerate(item.lines):
+            head = f"| {mark} | {_cell(item.text)} | {item.earned:g} / {item.points:g} " if j == 0 else "| | | "
+            where = f"{ln.scenario}: " if ln.scenario else ""
+            state = "passed" if ln.passed else "failed"
+            lines.append(f"{head}| {_cell(where + (ln.measured or state))} | {_cell(ln.required)} |")
+    hints = [i for i in g.items if sub.valid and i.earned == 0 and i.hint]
+    if hints:
+        lines += ["", "## What to try", ""] + [f"- {_cell(i.text)}: {i.hint}" for i in hints]
+    if sub.warnings:
+        lines += ["", "## Warnings (they do not cost points by themselves)", ""] + [f"- {_code(str(w))}" for w in sub.warnings]
+    if figures:
+        lines += ["", "## How your robot drove", ""]
+        lines += [f"![path on {name}]({path})" for name, path in figures]
+    hidden = sum(s.hidden for s in ex.definition.scenarios)
+    if hidden:
+        lines += ["", f"The exercise also runs {hidden} hidden scenario(s); you see only whether each one passed."]
+    return "\n".join(lines) + "\n"
+
+
+def feedback_data(g: Any) -> dict[str, Any]:
+    """The feedback as JSON-ready data (for a learning platform)."""
+    sub = g.submission
+    return {"submission": sub.id, "status": sub.status, "reason": sub.reason, "score": g.score, "max_score": g.max_score,
+            "problems": [str(p) for p in sub.problems], "warnings": [str(w) for w in sub.warnings],
+            "items": [{"text": i.text, "points": i.points, "earned": i.earned, "hint": i.hint,
+                       "lines": [{"scenario": ln.scenario, "passed": ln.passed, "measured": ln.measured,
+                                  "required": ln.required} for ln in i.lines]} for i in g.items]}
+
+
+def _ranked(graded: list[Any]) -> list[Any]:
+    return sorted(graded, key=lambda g: (-g.score, g.submission.id))
+
+
+def leaderboard_markdown(result: Any) -> str:
+    """The class leaderboard: rank, score, every item passed (✓) or not, the reason of a 0."""
+    ex = result.exercise
+    items = ex.definition.rubric
+    head = "| rank | submission | score | % | " + " | ".join(f"item {k + 1}" for k in range(len(items))) + " | note |"
+    lines = [f"# Leaderboard: {ex.definition.exercise.title}", "",
+             f"{len(result.graded)} submission(s); items: "
+             + "; ".join(f"item {k + 1} = {_cell(g.text)} ({g.points:g} points)"
+                         for k, g in enumerate(result.graded[0].items)) + ".", "",
+             head, "|" + "---|" * (len(items) + 5)]
+    for rank, g in enumerate(_ranked(result.graded), 1):
+        marks = " | ".join("✓" if i.earned > 0 else "✗" for i in g.items)
+        note = "" if g.submission.valid else f"{_STATUS[g.submission.status]} (see its feedback)"
+        link = f"[{_cell(g.submission.id)}](submissions/{slug(g.submission.id)}/feedback.html)"
+        lines.append(f"| {rank} | {link} | {g.score:g} / {g.max_score:g} | {100 * g.score / g.max_score:.0f} | {marks} | {_cell(note)} |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_csv(result: Any) -> str:
+    """One row per submission: rank, id, file, status, reason, score, max, percent, points per item and
+    the measured value of each visible scenario line."""
+    graded = _ranked(result.graded)
+    columns = ["rank", "submission", "file", "sha256", "status", "reason", "score", "max_score", "percent"]
+    extra: list[str] = []
+    for k, item in enumerate(graded[0].items if graded else []):
+        extra.append(f"item{k + 1}_points")
+    value_cols: dict[str, None] = {}
+    for g in graded:
+        for k, item in enumerate(g.items):
+            for ln in item.lines:
+                if ln.measured and ln.scenario:
+                    value_cols[f"item{k + 1}_{ln.scenario}"] = None
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns + extra + list(value_cols))
+    for rank, g in enumerate(graded, 1):
+        s = g.submission
+        values = {f"item{k + 1}_{ln.scenario}": f"{ln.value:.6g}" for k, item in enumerate(g.items)
+                  for ln in item.lines if ln.measured and ln.scenario}
+        w.writerow([rank, s.id, str(s.path), s.sha256, s.status, s.reason, f"{g.score:g}", f"{g.max_score:g}",
+                    f"{100 * g.score / g.max_score:.1f}"] + [f"{i.earned:g}" for i in g.items]
+                   + [values.get(c, "") for c in value_cols])
+    return buf.getvalue()
+
+
+def write_all(result: Any, figures: bool = True) -> list[Path]:
+    """Write every output of a graded class into ``result.out``; returns the paths."""
+    from workbench.report.document import html_report
+
+    ex, out = result.exercise, result.out
+    written: list[Path] = []
+    for g in result.graded:
+        folder = out / "submissions" / slug(g.submission.id)
+        drawn: list[tuple[str, str]] = []
+        if figures and g.submission.valid:
+            from workbench.report.grade_plots import path_png
+
+            for name, run in g.runs.items():
+                if ex.is_hidden(name) or not run["ok"]:
+                    continue
+                png = folder / f"path_{slug(name)}.png"
+                data = path_png(run["columns"], g.submission.id, name)
+                write_atomic(png, lambda fh, d=data: fh.write(d), mode="wb")
+                drawn.append((name, png.name))
+                written.append(png)
+        md = feedback_markdown(g, ex, drawn)
+        for name, text in (("feedback.md", md), ("feedback.html", html_report(md, folder, f"Feedback: {g.submission.id}")),
+                           ("feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")):
+            write_text_atomic(folder / name, text)
+            written.append(folder / name)
+    board = leaderboard_markdown(result)
+    for name, text in (("summary.csv", summary_csv(result)), ("leaderboard.md", board),
+                       ("leaderboard.html", html_report(board, out, f"Leaderboard: {ex.definition.exercise.title}"))):
+        write_text_atomic(out / name, text)
+        written.append(out / name)
+    return written

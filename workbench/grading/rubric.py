@@ -1,0 +1,144 @@
+"""Scoring one submission: each rubric item, on each of its scenarios, passed or failed with the
+measured value and the threshold. Hidden scenarios keep only passed/failed."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from workbench.exercise import Beats, Corridor, LoadedExercise, MetricItem, NoCoverageHoles, Validates
+from workbench.grading.measures import UNITS, WORDS, measure
+from workbench.grading.submission import Submission
+
+
+@dataclass
+class Line:
+    """One scenario of one item: what was measured against what was required."""
+
+    scenario: str           # what the student reads: the name, or "hidden scenario N"
+    passed: bool
+    measured: str = ""      # "" for hidden scenarios
+    required: str = ""      # "" for hidden scenarios
+    value: float = math.nan  # kept for the class CSV (NaN for hidden scenarios)
+
+
+@dataclass
+class ItemResult:
+    """One rubric item of one submission."""
+
+    text: str
+    points: float
+    earned: float
+    hint: str = ""
+    lines: list[Line] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return self.earned > 0 or self.points == 0
+
+
+def fmt(value: float, unit: str) -> str:
+    """A measured value with its unit.
+
+    Examples
+    --------
+    >>> fmt(0.0123456, "m"), fmt(float("nan"), "s")
+    ('0.01235 m', 'not measurable')
+    """
+    if not math.isfinite(value):
+        return "not measurable"
+    unit = "" if unit == "1" else f" {unit}"
+    return f"{value:.4g}{unit}"
+
+
+def bound_text(low: float | None, high: float | None, unit: str) -> str:
+    """The threshold of a metric item.
+
+    Examples
+    --------
+    >>> bound_text(None, 0.03, "m"), bound_text(1.0, 2.0, "s")
+    ('≤ 0.03 m', 'between 1 s and 2 s')
+    """
+    if low is not None and high is not None:
+        return f"between {fmt(low, unit)} and {fmt(high, unit)}"
+    return f"≤ {fmt(high, unit)}" if high is not None else f"≥ {fmt(low, unit)}"  # type: ignore[arg-type]
+
+
+def describe(item: Any) -> str:
+    """The item's text, or one generated from its keys."""
+    if item.text:
+        return str(item.text)
+    after = f" from t = {item.after:g} s on" if getattr(item, "after", 0.0) else ""
+    if isinstance(item, Validates):
+        return "The file validates and meets the exercise's constraints"
+    if isinstance(item, NoCoverageHoles):
+        return "No coverage holes: every input value inside the universes fires a rule of every output"
+    if isinstance(item, Corridor):
+        return f"The robot stays within {item.half_width:g} m of the reference path{after}"
+    if isinstance(item, Beats):
+        times = "" if item.factor == 1.0 else f"{item.factor:g} × "
+        return f"{WORDS.get(item.metric, item.metric).capitalize()}{after} at most {times}that of the {item.controller} controller"
+    return f"{WORDS.get(item.metric, item.metric).capitalize()}{after}"
+
+
+Run = Mapping[str, Any]   # {"ok": bool, "error": str, "columns": dict, "ts": float, "band": float}
+
+
+def _value(run: Run, metric: str, after: float) -> float:
+    cols = dict(run["columns"])
+    cols["path_x"], cols["path_y"] = cols["x_ref"], cols["y_ref"]
+    return measure(metric, cols, run["ts"], run["band"], after)
+
+
+def _line(ex: LoadedExercise, scenario: str, passed: bool, measured: str, required: str, value: float) -> Line:
+    if ex.is_hidden(scenario):
+        return Line(ex.alias(scenario), passed)
+    return Line(ex.alias(scenario), passed, measured, required, value)
+
+
+def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str, Run],
+               baseline: Mapping[tuple[str, str], Run]) -> ItemResult:
+    """Score ``item`` for ``sub`` from its runs (scenario → run) and the baseline runs
+    ((controller, scenario) → run)."""
+    res = ItemResult(describe(item), item.points, 0.0, item.hint)
+    if isinstance(item, Validates):
+        res.earned = item.points if sub.valid else 0.0
+        return res
+    if isinstance(item, NoCoverageHoles):
+        holes = [w for w in sub.warnings if w.message.startswith("coverage hole")]
+        res.lines = [Line("", False, str(w), "no hole") for w in holes]
+        res.earned = item.points if sub.valid and not holes else 0.0
+        return res
+    names = item.scenarios or list(ex.scenarios)
+    for name in names:
+        run = runs.get(name)
+        if run is None or not run["ok"]:
+            why = "the run stopped with an error" if ex.is_hidden(name) or run is None else f"the run failed: {run['error']}"
+            res.lines.append(_line(ex, name, False, why, "", math.nan))
+            continue
+        metric = item.metric if isinstance(item, (MetricItem, Beats)) else "path_deviation"
+        unit = UNITS.get(metric, "")
+        value = _value(run, metric, item.after)
+        if isinstance(item, MetricItem):
+            ok = math.isfinite(value) and (item.max is None or value <= item.max) and (item.min is None or value >= item.min)
+            required = bound_text(item.min, item.max, unit)
+        elif isinstance(item, Corridor):
+            ok = math.isfinite(value) and value <= item.half_width
+            required = f"≤ {fmt(item.half_width, 'm')}"
+        else:
+            base = baseline.get((item.controller, name))
+            limit = _value(base, metric, item.after) * item.factor if base is not None and base["ok"] else math.nan
+            ok = math.isfinite(value) and math.isfinite(limit) and value <= limit
+            required = f"≤ {fmt(limit, unit)} ({item.controller}{'' if item.factor == 1.0 else f' × {item.factor:g}'})"
+        res.lines.append(_line(ex, name, ok, fmt(value, unit), required, value))
+    res.earned = item.points if sub.valid and res.lines and all(line.passed for line in res.lines) else 0.0
+    return res
+
+
+def score(ex: LoadedExercise, sub: Submission, runs: Mapping[str, Run],
+          baseline: Mapping[tuple[str, str], Run]) -> list[ItemResult]:
+    """Every rubric item of ``sub``; an invalid submission earns nothing (its items are listed unscored)."""
+    if not sub.valid:
+        return [ItemResult(describe(item), item.points, 0.0, item.hint) for item in ex.definition.rubric]
+    return [score_item(item, ex, sub, runs, baseline) for item in ex.definition.rubric]

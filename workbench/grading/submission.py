@@ -1,0 +1,232 @@
+"""Student submissions: find them, read them as data only, validate them against an exercise.
+
+Nothing a student writes is executed: a ``.toml`` is parsed by ``tomllib`` and a ``.fis`` by
+our own line parser, both into plain data that pydantic validates. Folders are walked without
+following symbolic links, and a symbolic link given or found is refused, so grading never reads
+a file outside what was handed in. Every refusal has a status and a reason a student can act on.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from workbench.errors import InputError, Problem
+from workbench.exercise import Constraints, LoadedExercise
+from workbench.files import sha256_text
+from workbench.fuzzy.definition import RuleBase
+
+#: File kinds a submission may be.
+SUFFIXES = (".toml", ".fis")
+
+
+@dataclass
+class Submission:
+    """One handed-in file and what reading it gave.
+
+    ``status`` is ``"valid"`` (graded), or why it scores 0: ``"invalid"`` (does not validate),
+    ``"constraints"`` (validates but breaks the exercise's constraints), ``"empty"``, ``"binary"``,
+    ``"too_large"``, ``"not_rulebase"`` (wrong kind of file), ``"unreadable"``, ``"link"``.
+    """
+
+    id: str
+    path: Path
+    status: str = "valid"
+    reason: str = ""
+    problems: list[Problem] = field(default_factory=list)
+    warnings: list[Problem] = field(default_factory=list)
+    rulebase: RuleBase | None = None
+    text: str = ""          # validated rule base re-written by us as TOML (what the workers run)
+    sha256: str = ""
+
+    @property
+    def valid(self) -> bool:
+        return self.status == "valid"
+
+    def refuse(self, status: str, reason: str, problems: list[Problem] | None = None) -> "Submission":
+        self.status, self.reason, self.problems, self.rulebase, self.text = status, reason, problems or [], None, ""
+        return self
+
+
+def slug(text: str) -> str:
+    """A safe folder name for a submission id (no separators, no leading dot).
+
+    Examples
+    --------
+    >>> slug("class/alice smith.toml"), slug("../../etc")
+    ('class__alice_smith.toml', 'etc')
+    """
+    out = re.sub(r"[^A-Za-z0-9._-]+", "_", text.replace("/", "__").replace("\\", "__")).strip("._")
+    return out[:120] or "submission"
+
+
+def collect(paths: list[Path]) -> tuple[list[tuple[str, Path]], list[Problem]]:
+    """(id, path) of every submission under ``paths`` (files, or folders walked without following
+    links), and the problems of arguments that do not exist. Files in folders that are not
+    ``.toml``/``.fis`` are not submissions and are skipped; a file named directly is always graded."""
+    found: list[tuple[str, Path]] = []
+    problems: list[Problem] = []
+    for arg in paths:
+        if not arg.is_symlink() and not arg.exists():
+            problems.append(Problem("argument SUBMISSION", "", f"'{arg}' not found"))
+        elif arg.is_dir() and not arg.is_symlink():
+            for folder, dirs, files in os.walk(arg, followlinks=False):
+                dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+                for name in sorted(files):
+                    p = Path(folder) / name
+                    if name.startswith(".") or (p.suffix.lower() not in SUFFIXES and not p.is_symlink()):
+                        continue
+                    found.append((p.relative_to(arg).as_posix(), p))
+        else:
+            found.append((arg.name, arg))
+    ids: dict[str, int] = {}
+    unique = []
+    for sid, p in found:
+        n = ids.get(sid, 0)
+        ids[sid] = n + 1
+        unique.append((sid if n == 0 else f"{sid} ({n + 1})", p))
+    return unique, problems
+
+
+def _read(sub: Submission, max_bytes: int) -> str | None:
+    """The text of the file, or None with the submission refused."""
+    p = sub.path
+    if p.is_symlink():
+        sub.refuse("link", "is a symbolic link; hand in the rule file itself")
+        return None
+    if p.suffix.lower() not in SUFFIXES:
+        sub.refuse("not_rulebase", f"is a '{p.suffix or 'no extension'}' file; hand in a rule base as .toml or .fis")
+        return None
+    try:
+        size = p.stat().st_size
+        if size > max_bytes:
+            sub.refuse("too_large", f"is {size / 1024:.0f} KiB; a rule base for this exercise is at most "
+                                    f"{max_bytes / 1024:.0f} KiB")
+            return None
+        with open(p, "rb") as fh:
+            raw = fh.read(max_bytes + 1)
+    except OSError as exc:
+        sub.refuse("unreadable", f"cannot be read ({exc.strerror})")
+        return None
+    if len(raw) > max_bytes:
+        sub.refuse("too_large", f"is larger than {max_bytes / 1024:.0f} KiB")
+        return None
+    sub.sha256 = sha256_text(raw)
+    if not raw.strip():
+        sub.refuse("empty", "is empty; start from the starter rule base of the exercise and edit it")
+        return None
+    if b"\x00" in raw:
+        sub.refuse("binary", "is a binary file, not a text rule base; save it as plain text (.toml or .fis)")
+        return None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        sub.refuse("binary", f"is not UTF-8 text (byte {exc.start}); save it as plain UTF-8 text")
+        return None
+
+
+def _parse(sub: Submission, text: str) -> RuleBase | None:
+    from workbench.fuzzy.checks import semantic_problems
+    from workbench.fuzzy.definition import loads
+    from workbench.fuzzy.fis import loads_fis
+
+    try:
+        rb = loads_fis(text, sub.id) if sub.path.suffix.lower() == ".fis" else loads(text, sub.id)
+    except InputError as exc:
+        sub.refuse("invalid", f"does not validate ({len(exc.problems)} problem(s) below); fix them, then "
+                              f"check with `workbench check {sub.path.name}`", exc.problems)
+        return None
+    except (RecursionError, OverflowError, ValueError, TypeError) as exc:  # reported, never swallowed
+        sub.refuse("invalid", "cannot be read as a rule base", [Problem(sub.id, "", f"{type(exc).__name__}: {exc}")])
+        return None
+    sub.warnings = [p for p in semantic_problems(rb, sub.id) if p.severity == "warning"]
+    return rb
+
+
+def _same_variable(a: Any, b: Any) -> bool:
+    return list(a.universe) == list(b.universe) and {k: (t.shape, list(t.params)) for k, t in a.terms.items()} == \
+        {k: (t.shape, list(t.params)) for k, t in b.terms.items()}
+
+
+def _rule_set(rb: RuleBase) -> list[tuple[Any, ...]]:
+    return sorted((tuple(sorted(r.if_.items())), r.join if len(r.if_) > 1 else "", tuple(sorted(r.then.items())), r.weight)
+                  for r in rb.rules)
+
+
+def constraint_problems(rb: RuleBase, c: Constraints, starter: RuleBase | None, source: str) -> list[Problem]:
+    """Every way ``rb`` breaks the constraints ``c``, located in ``source``."""
+    out: list[Problem] = []
+    signals = {v.signal: n for n, v in rb.inputs.items()}
+    commands = {v.command: n for n, v in rb.outputs.items()}
+    for s in c.required_signals:
+        if s not in signals:
+            out.append(Problem(source, "inputs", f"needs an input reading the signal '{s}'"))
+    for cmd in c.required_commands:
+        if cmd not in commands:
+            out.append(Problem(source, "outputs", f"needs an output driving the command '{cmd}'"))
+    for cmd, mode in c.modes.items():
+        if cmd in commands and rb.outputs[commands[cmd]].mode != mode:
+            out.append(Problem(source, f"outputs.{commands[cmd]}.mode", f"must be '{mode}' in this exercise"))
+    if len(rb.inputs) > c.max_inputs:
+        out.append(Problem(source, "inputs", f"{len(rb.inputs)} inputs; this exercise allows at most {c.max_inputs}"))
+    if len(rb.rules) > c.max_rules:
+        out.append(Problem(source, "rules", f"{len(rb.rules)} rules; this exercise allows at most {c.max_rules}"))
+    for kind, group in (("inputs", rb.inputs), ("outputs", rb.outputs)):
+        for name, var in group.items():
+            key = var.signal if kind == "inputs" else var.command  # type: ignore[union-attr]
+            if key in c.terms and len(var.terms) != c.terms[key]:
+                out.append(Problem(source, f"{kind}.{name}.terms", f"has {len(var.terms)} terms; this exercise asks "
+                                                                 f"for exactly {c.terms[key]}"))
+            elif len(var.terms) > c.max_terms:
+                out.append(Problem(source, f"{kind}.{name}.terms", f"has {len(var.terms)} terms; at most {c.max_terms}"))
+            for tname, t in var.terms.items():
+                if t.shape not in c.allowed_shapes:
+                    out.append(Problem(source, f"{kind}.{name}.terms.{tname}.shape",
+                                       f"'{t.shape}' is not allowed here; use one of {', '.join(c.allowed_shapes)}"))
+    for cmd in c.coupled:
+        name = commands.get(cmd)
+        if name is not None and not any(name in r.then and len(set(r.if_)) >= 2 for r in rb.rules):
+            out.append(Problem(source, "rules", f"needs a rule for '{name}' whose if reads two inputs at once "
+                                                f"(e.g. if = {{ range_error = \"...\", heading_error = \"...\" }})"))
+    inf = rb.inference
+    if inf.resolution > c.max_resolution:
+        out.append(Problem(source, "inference.resolution", f"{inf.resolution} is above this exercise's {c.max_resolution}"))
+    if inf.lookup_refinement > c.max_lookup_refinement:
+        out.append(Problem(source, "inference.lookup_refinement",
+                           f"{inf.lookup_refinement} is above this exercise's {c.max_lookup_refinement}"))
+    if starter is not None:
+        mine = {**rb.inputs, **rb.outputs}
+        theirs = {**starter.inputs, **starter.outputs}
+        for name in c.locked_variables:
+            kind = "inputs" if name in starter.inputs else "outputs"
+            if name not in mine:
+                out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: keep it as in the starter"))
+            elif not _same_variable(mine[name], theirs[name]):
+                out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: its universe and terms must "
+                                                             "stay as in the starter"))
+        if c.locked_rules and _rule_set(rb) != _rule_set(starter):
+            out.append(Problem(source, "rules", "the rules are locked in this exercise: keep them as in the starter"))
+    return out
+
+
+def read_submission(sid: str, path: Path, exercise: LoadedExercise) -> Submission:
+    """Read, parse and validate one submission; never raises for anything in the file."""
+    from workbench.fuzzy.definition import dumps
+
+    c = exercise.definition.constraints
+    sub = Submission(sid, path)
+    text = _read(sub, c.max_bytes)
+    if text is None:
+        return sub
+    rb = _parse(sub, text)
+    if rb is None:
+        return sub
+    problems = constraint_problems(rb, c, exercise.starter, sid)
+    if problems:
+        sub.refuse("constraints", f"validates but breaks {len(problems)} rule(s) of this exercise (below)", problems)
+        return sub
+    sub.rulebase, sub.text = rb, dumps(rb)
+    return sub
