@@ -120,6 +120,8 @@ def test_rerun_reuses_unchanged_runs_and_recomputes_changed_ones(spec, tmp_path)
     (lambda s: s.replace('figures = [', 'metrics = ["total_eror"]\nfigures = ['), r"report: metrics\[0\]: unknown metric 'total_eror' \(did you mean 'total_error'\?\)"),
     (lambda s: s.replace('type = "samson"', 'type = "fuzzy"\nrulebase = "missing.toml"'), r"controllers\[1\]\.rulebase: file not found: missing\.toml"),
     (lambda s: "", r"report: required key is missing"),
+    (lambda s: s.replace("table4 = { kanayama", "table4 = { kanayma"), r"paper\.table4\.kanayma: unknown controller label 'kanayma' \(did you mean 'kanayama'\?\)"),
+    (lambda s: s + 'scenario = "papr"\n', r"paper\.scenario: unknown scenario 'papr' \(did you mean 'paper'\?\)"),
 ])
 def test_bad_spec_is_located_and_leaves_the_previous_report_intact(spec, built, tmp_path, edit, message):
     out = _previous(built, tmp_path)

@@ -73,7 +73,7 @@ def steps_frame(results: Sequence["Result"]) -> "pd.DataFrame":
             data[f"diag_{name}"] = values
         frames.append(pd.DataFrame(data))
     df = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=list(STEP_COLUMNS))
-    return _dtypes(df)
+    return apply_dtypes(df)
 
 
 def runs_frame(results: Sequence["Result"], failures: Iterable[dict[str, Any]] = ()) -> "pd.DataFrame":
@@ -92,10 +92,11 @@ def runs_frame(results: Sequence["Result"], failures: Iterable[dict[str, Any]] =
     df = pd.DataFrame(rows)
     front = [c for c in RUN_ID_COLUMNS if c in df.columns] + [m for m in UNITS if m in df.columns]
     df = df[front + [c for c in df.columns if c not in front]]
-    return _dtypes(df)
+    return apply_dtypes(df)
 
 
-def _dtypes(df: "pd.DataFrame") -> "pd.DataFrame":
+def apply_dtypes(df: "pd.DataFrame") -> "pd.DataFrame":
+    """Categoricals for ids and names, booleans for flags, int64 steps (in place; returns ``df``)."""
     for name in CATEGORICAL:
         if name in df.columns:
             df[name] = df[name].astype("category")
@@ -107,7 +108,8 @@ def _dtypes(df: "pd.DataFrame") -> "pd.DataFrame":
     return df
 
 
-def _write_csv(df: "pd.DataFrame", path: Path) -> None:
+def write_csv(df: "pd.DataFrame", path: Path) -> None:
+    """Write a frame as CSV atomically (10 significant digits)."""
     write_atomic(path, lambda fh: df.to_csv(fh, index=False, float_format="%.10g"))
 
 
@@ -118,8 +120,8 @@ def write_results(out: str | Path, results: Sequence["Result"], failures: Iterab
     out.mkdir(parents=True, exist_ok=True)
     steps, runs = steps_frame(results), runs_frame(results, failures)
     paths = {"steps": out / "steps.csv", "runs": out / "runs.csv", "manifest": out / "manifest.json"}
-    _write_csv(steps, paths["steps"])
-    _write_csv(runs, paths["runs"])
+    write_csv(steps, paths["steps"])
+    write_csv(runs, paths["runs"])
     if manifest is not None:
         write_text_atomic(paths["manifest"], json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n")
     else:
@@ -135,7 +137,7 @@ def load_steps(path: str | Path) -> "pd.DataFrame":
     if path.is_dir():
         path = path / "steps.csv"
     df = pd.read_csv(path, dtype={c: "category" for c in CATEGORICAL})
-    return _dtypes(df)
+    return apply_dtypes(df)
 
 
 def load_runs(path: str | Path) -> "pd.DataFrame":
@@ -146,7 +148,7 @@ def load_runs(path: str | Path) -> "pd.DataFrame":
     if path.is_dir():
         path = path / "runs.csv"
     df = pd.read_csv(path, dtype={c: "category" for c in CATEGORICAL} | {"error": "string"}, keep_default_na=True)
-    return _dtypes(df)
+    return apply_dtypes(df)
 
 
 def load(path: str | Path) -> tuple["pd.DataFrame", "pd.DataFrame"]:

@@ -77,10 +77,10 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     ``previous``); returns their names."""
     from workbench.report import document
     from workbench.report.artifacts import Artifacts
-    from workbench.results import _write_csv
+    from workbench.results import write_csv
 
-    _write_csv(steps_df, folder / "steps.csv")
-    _write_csv(runs_df, folder / "runs.csv")
+    write_csv(steps_df, folder / "steps.csv")
+    write_csv(runs_df, folder / "runs.csv")
     if progress:
         progress("tables and figures")
     art = Artifacts(folder, previous)

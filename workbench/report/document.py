@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-from workbench.files import write_atomic
+from workbench.results import write_csv
 from workbench.report import figures as F
 from workbench.report import tables as T
 from workbench.report.narrative import paper_versus_workbench
@@ -18,10 +18,6 @@ from workbench.report.artifacts import Artifacts
 from workbench.report.spec import LoadedSpec
 
 Section = tuple[str, str]
-
-
-def _csv(df: Any, path: Path) -> None:
-    write_atomic(path, lambda fh: df.to_csv(fh, index=False, float_format="%.10g"))
 
 
 def _img(path: str, alt: str) -> str:
@@ -45,18 +41,18 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
 
     if "paper_table4" in rep.tables and spec.spec.paper.table4:
         t4 = T.paper_table4(runs, spec.spec.paper, paper_scn)
-        _csv(t4, tabdir / "paper_table4.csv")
+        write_csv(t4, tabdir / "paper_table4.csv")
         out.append(("Table 4: the paper beside the workbench",
                     f"Scenario `{paper_scn}`. The paper's 'error quantity' is not defined in its text; ours is "
                     "`total_error` = Σ_k e(k), the sum over all samples of the Euclidean distance between robot and "
                     "reference point [m] (here 301 samples at Ts = 0.1 s).\n\n" + T.markdown(t4)))
     if "metrics" in rep.tables:
         mt = T.metric_table(runs, rep.metrics)
-        _csv(mt, tabdir / "metrics.csv")
+        write_csv(mt, tabdir / "metrics.csv")
         out.append(("All metrics", "Definitions: `docs/columns.md`. Lower is better for every metric shown.\n\n" + T.markdown(mt)))
     if "timing" in rep.tables:
         tt = T.timing_table(runs, spec.spec.paper)
-        _csv(tt, tabdir / "timing.csv")
+        write_csv(tt, tabdir / "timing.csv")
         out.append(("Processing time", "Controller call alone, `perf_counter_ns`, on this machine; per-step median, "
                     "95th percentile and maximum, and the whole-run total. The paper's 0.015 s (fuzzy) and 0.3 s (MPC) "
                     "do not say per step or per run.\n\n" + T.markdown(tt, ".3g")))

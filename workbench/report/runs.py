@@ -73,15 +73,19 @@ def plan(spec: "LoadedSpec", out: Path) -> Plan:
     """Load every scenario, key every run, mark the runs the previous report in ``out`` already
     holds, and build the controllers of all others — so every input problem surfaces before any
     run starts. Reused runs need no controller: their key proves their inputs are unchanged."""
-    from workbench.errors import InputError
+    from workbench.errors import InputError, Problem, unknown_name
 
-    problems = []
+    problems: list[Problem] = []
     scenarios = []
     for p in spec.scenarios:
         try:
             scenarios.append(load_scenario(p))
         except InputError as exc:
             problems.extend(exc.problems)
+    names = [s.name for s in scenarios]
+    wanted = spec.spec.paper.scenario
+    if wanted and wanted not in names:
+        problems.append(Problem(str(spec.path), "paper.scenario", unknown_name("scenario", wanted, names)))
     if problems:
         raise InputError(problems)
     old_runs, old_steps = previous_runs(out)
@@ -160,7 +164,7 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
 def _concat(frames: list["pd.DataFrame"]) -> "pd.DataFrame":
     import pandas as pd
 
-    from workbench.results import _dtypes
+    from workbench.results import apply_dtypes
 
     plain = [f.astype({c: str for c in ("run_id", "controller", "scenario") if c in f.columns}) for f in frames]
-    return _dtypes(pd.concat(plain, ignore_index=True))
+    return apply_dtypes(pd.concat(plain, ignore_index=True))

@@ -157,6 +157,10 @@ def load_spec(path: str | Path) -> LoadedSpec:
         if c.name in labels:
             problems.append(Problem(src, f"controllers[{i}].label", f"duplicate label '{c.name}'"))
         labels.add(c.name)
+    for key in ("table4", "processing_time_s"):
+        for label in getattr(spec.paper, key):
+            if label not in labels:
+                problems.append(Problem(src, f"paper.{key}.{label}", unknown_name("controller label", label, labels)))
     if problems:
         raise InputError(problems)
     return loaded
