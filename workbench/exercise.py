@@ -8,8 +8,8 @@ An exercise is plain data, validated once, every problem located::
     [constraints]         what a submission must be: required signals and commands, term and
                           rule counts, allowed shapes, variables and rules locked to the starter,
                           compute caps (resolution, lookup refinement, file size)
-    [[rubric]]            check = "validates" | "no_coverage_holes" | "metric" | "corridor" |
-                          "beats", points, text, hint, and the check's keys
+    [[rubric]]            check = "validates" | "no_coverage_holes" | "coupled" | "metric" |
+                          "corridor" | "beats", points, text, hint, and the check's keys
 
 Hidden scenarios (``hidden = true``) are run like the others but a student only ever reads
 "hidden scenario N: passed/failed": never their name, file, seed or parameters. See
@@ -66,8 +66,6 @@ class Constraints(Definition):
     max_rules: int = Field(60, ge=1, le=1000, description="most rules")
     max_inputs: int = Field(3, ge=1, le=7, description="most inputs")
     allowed_shapes: list[str] = Field(default_factory=lambda: sorted(SHAPES), description="membership shapes allowed")
-    coupled: list[Command] = Field(default_factory=list,
-                                   description="commands that need a rule reading two or more inputs at once")
     locked_variables: list[str] = Field(default_factory=list,
                                         description="variables whose universe and terms must stay as in the starter")
     locked_rules: bool = Field(False, description="the rules must stay as in the starter")
@@ -116,6 +114,13 @@ class NoCoverageHoles(_Item):
     check: Literal["no_coverage_holes"]
 
 
+class Coupled(_Item):
+    """The output driving ``command`` has a rule whose if reads two or more inputs at once."""
+
+    check: Literal["coupled"]
+    command: Command = "v"
+
+
 class MetricItem(_OnScenarios):
     """A metric of the run (``workbench.grading.measures``) within bounds on every listed scenario."""
 
@@ -141,7 +146,7 @@ class Beats(_OnScenarios):
     factor: float = Field(1.0, gt=0)
 
 
-RubricItem = Annotated[Union[Validates, NoCoverageHoles, MetricItem, Corridor, Beats],
+RubricItem = Annotated[Union[Validates, NoCoverageHoles, Coupled, MetricItem, Corridor, Beats],
                        Field(discriminator="check")]
 
 

@@ -18,8 +18,10 @@ from workbench.cli import cli
 @click.option("--workers", type=int, default=None, help="Local worker processes (default: one per core); 1 runs in-process.")
 @click.option("--scheduler", default=None, metavar="ADDRESS", help="Submit to an existing Dask scheduler instead.")
 @click.option("--no-figures", is_flag=True, help="Skip the path figures (faster).")
+@click.option("--teacher", is_flag=True, help="Also write teacher/values.csv: every measured value, hidden scenarios "
+                                              "included (to set thresholds; never hand it out).")
 def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, workers: int | None,
-          scheduler: str | None, no_figures: bool) -> None:
+          scheduler: str | None, no_figures: bool, teacher: bool) -> None:
     """Grade SUBMISSIONS (.toml/.fis files or folders of them) against EXERCISE (exercise.toml or its folder)."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -38,7 +40,7 @@ def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, worke
 
     try:
         result = grade_class(exercise, list(submissions), out, workers=workers, scheduler=scheduler, progress=show,
-                             figures=not no_figures)
+                             figures=not no_figures, teacher=teacher)
     finally:
         bar.stop()
     for g in sorted(result.graded, key=lambda g: (-g.score, g.submission.id)):

@@ -131,8 +131,23 @@ def summary_csv(result: Any) -> str:
     return buf.getvalue()
 
 
-def write_all(result: Any, figures: bool = True) -> list[Path]:
-    """Write every output of a graded class into ``result.out``; returns the paths."""
+def teacher_csv(result: Any) -> str:
+    """For the teacher only (``--teacher``): every measured value, hidden scenarios under their real
+    names, to set honest thresholds. Never hand this file out."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["submission", "item", "text", "scenario", "hidden", "value", "required", "passed"])
+    for g in result.graded:
+        for k, item in enumerate(g.items):
+            for ln in item.lines:
+                w.writerow([g.submission.id, k + 1, item.text, ln.name, result.exercise.is_hidden(ln.name),
+                            f"{ln.value:.6g}", ln.threshold, ln.passed])
+    return buf.getvalue()
+
+
+def write_all(result: Any, figures: bool = True, teacher: bool = False) -> list[Path]:
+    """Write every output of a graded class into ``result.out`` (with ``teacher``, also the
+    teacher-only ``teacher/values.csv``); returns the paths."""
     from workbench.report.document import html_report
 
     ex, out = result.exercise, result.out
@@ -161,4 +176,7 @@ def write_all(result: Any, figures: bool = True) -> list[Path]:
                        ("leaderboard.html", html_report(board, out, f"Leaderboard: {ex.definition.exercise.title}"))):
         write_text_atomic(out / name, text)
         written.append(out / name)
+    if teacher:
+        write_text_atomic(out / "teacher" / "values.csv", teacher_csv(result))
+        written.append(out / "teacher" / "values.csv")
     return written

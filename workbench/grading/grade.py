@@ -76,7 +76,7 @@ def _run(outcome: dict[str, Any] | None, ex: LoadedExercise, scenario: str) -> R
 
 def grade_class(exercise: str | Path, paths: list[Path], out: str | Path | None = None, *, workers: int | None = None,
                 scheduler: str | None = None, progress: Callable[[Any], None] | None = None,
-                figures: bool = True) -> ClassResult:
+                figures: bool = True, teacher: bool = False) -> ClassResult:
     """Grade every submission under ``paths`` against ``exercise``; write feedback and the summary to
     ``out`` (default ``runs/grade/<exercise>``). See the module docstring."""
     from workbench.grading.feedback import write_all
@@ -109,6 +109,6 @@ def grade_class(exercise: str | Path, paths: list[Path], out: str | Path | None 
         runs.setdefault(k, {})[name] = _run(outcomes.get(t.run_id), ex, name)
     graded = [Graded(sub, score(ex, sub, runs.get(k, {}), baseline), runs.get(k, {})) for k, sub in enumerate(subs)]
     result = ClassResult(ex, graded, folder, runs=len(outcomes))
-    result.written = write_all(result, figures=figures)
+    result.written = write_all(result, figures=figures, teacher=teacher)
     result.wall_s = time.perf_counter() - t0
     return result

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from workbench.exercise import Beats, Corridor, LoadedExercise, MetricItem, NoCoverageHoles, Validates
+from workbench.exercise import Beats, Corridor, Coupled, LoadedExercise, MetricItem, NoCoverageHoles, Validates
 from workbench.grading.measures import UNITS, WORDS, measure
 from workbench.grading.submission import Submission
 
@@ -20,7 +20,9 @@ class Line:
     passed: bool
     measured: str = ""      # "" for hidden scenarios
     required: str = ""      # "" for hidden scenarios
-    value: float = math.nan  # kept for the class CSV (NaN for hidden scenarios)
+    value: float = math.nan  # the measured number (written only to the teacher's file for hidden scenarios)
+    name: str = ""           # the scenario's real name (teacher's file only)
+    threshold: str = ""      # the requirement (teacher's file only)
 
 
 @dataclass
@@ -74,6 +76,8 @@ def describe(item: Any) -> str:
         return "The file validates and meets the exercise's constraints"
     if isinstance(item, NoCoverageHoles):
         return "No coverage holes: every input value inside the universes fires a rule of every output"
+    if isinstance(item, Coupled):
+        return f"A rule for {item.command} reads two inputs at once (a coupled rule)"
     if isinstance(item, Corridor):
         return f"The robot stays within {item.half_width:g} m of the reference path{after}"
     if isinstance(item, Beats):
@@ -93,8 +97,8 @@ def _value(run: Run, metric: str, after: float) -> float:
 
 def _line(ex: LoadedExercise, scenario: str, passed: bool, measured: str, required: str, value: float) -> Line:
     if ex.is_hidden(scenario):
-        return Line(ex.alias(scenario), passed)
-    return Line(ex.alias(scenario), passed, measured, required, value)
+        return Line(ex.alias(scenario), passed, value=value, name=scenario, threshold=required)
+    return Line(ex.alias(scenario), passed, measured, required, value, scenario, required)
 
 
 def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str, Run],
@@ -109,6 +113,15 @@ def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str
         holes = [w for w in sub.warnings if w.message.startswith("coverage hole")]
         res.lines = [Line("", False, str(w), "no hole") for w in holes]
         res.earned = item.points if sub.valid and not holes else 0.0
+        return res
+    if isinstance(item, Coupled):
+        rb = sub.rulebase
+        outs = [n for n, o in rb.outputs.items() if o.command == item.command] if rb is not None else []
+        found = [rb.label(i) for i, r in enumerate(rb.rules) if len(r.if_) >= 2 and any(o in r.then for o in outs)] \
+            if rb is not None else []
+        res.lines = [Line("", bool(found), f"{len(found)} coupled rule(s)" + (f": {', '.join(found[:5])}" if found else ""),
+                          "at least 1")]
+        res.earned = item.points if found else 0.0
         return res
     names = item.scenarios or list(ex.scenarios)
     for name in names:

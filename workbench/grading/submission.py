@@ -186,11 +186,6 @@ def constraint_problems(rb: RuleBase, c: Constraints, starter: RuleBase | None, 
                 if t.shape not in c.allowed_shapes:
                     out.append(Problem(source, f"{kind}.{name}.terms.{tname}.shape",
                                        f"'{t.shape}' is not allowed here; use one of {', '.join(c.allowed_shapes)}"))
-    for cmd in c.coupled:
-        name = commands.get(cmd)
-        if name is not None and not any(name in r.then and len(set(r.if_)) >= 2 for r in rb.rules):
-            out.append(Problem(source, "rules", f"needs a rule for '{name}' whose if reads two inputs at once "
-                                                f"(e.g. if = {{ range_error = \"...\", heading_error = \"...\" }})"))
     inf = rb.inference
     if inf.resolution > c.max_resolution:
         out.append(Problem(source, "inference.resolution", f"{inf.resolution} is above this exercise's {c.max_resolution}"))
