@@ -35,7 +35,7 @@ def winners(runs: "pd.DataFrame", metrics: list[str], rel_tol: float = 1e-6) -> 
 
 def _head_to_head(here: "pd.DataFrame", a: str, b: str, metrics: list[str]) -> list[str]:
     """Which of controllers ``a`` and ``b`` is lower on each metric."""
-    lines = ["| metric | " + a + " | " + b + " | lower |", "|---|---|---|---|"]
+    lines = ["| metric | " + a + " | " + b + " | lower |", "|:---|---:|---:|:---|"]
     for m in metrics:
         if m not in LOWER_IS_BETTER or m not in here:
             continue
@@ -86,7 +86,7 @@ def paper_versus_workbench(runs: "pd.DataFrame", paper: "PaperNumbers", scenario
                           f"better on tracking error; here {a if te_a < te_b else b} has the lower total_error):", ""]
                 lines += _head_to_head(there, a, b, metrics)
     lines += ["", "Lowest value of each metric among all controllers, per scenario:", "",
-              "| scenario | metric | lowest | value |", "|---|---|---|---|"]
+              "| scenario | metric | lowest | value |", "|:---|:---|:---|---:|"]
     lines += [f"| {w['scenario']} | {w['metric']} | {w['winner']} | {w['value']:.4g} |" for w in winners(df, metrics)]
     lines.append("")
     lines.append("Choices that can explain a difference from the paper (each is ours, not the paper's):")

@@ -59,7 +59,10 @@ def markdown(df: "pd.DataFrame", floatfmt: str = ".4g") -> str:
             return "–" if v != v else format(v, floatfmt)
         return str(v)
 
+    import pandas as pd
+
     head = "| " + " | ".join(str(c) for c in df.columns) + " |"
-    sep = "|" + "|".join("---" for _ in df.columns) + "|"
+    numeric = [pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c]) for c in df.columns]
+    sep = "|" + "|".join("---:" if n else ":---" for n in numeric) + "|"
     body = ["| " + " | ".join(fmt(v) for v in row) + " |" for row in df.itertuples(index=False)]
     return "\n".join([head, sep, *body])
