@@ -154,7 +154,9 @@ def _message(model: type[BaseModel], err: dict[str, Any]) -> tuple[str, str]:
         return _dotted(loc), "required key is missing"
     if typ == "union_tag_invalid":
         tags = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
-        return _dotted(loc + (ctx.get("discriminator", "name").strip("'"),)), unknown_name(str(loc[-1]) if loc else "name", str(ctx.get("tag")), tags)
+        key = str(ctx.get("discriminator", "name")).strip("'")
+        kind = str(loc[-1]) if loc and isinstance(loc[-1], str) else key  # an item of a list is named by its key
+        return _dotted(loc + (key,)), unknown_name(kind, str(ctx.get("tag")), tags)
     if typ == "union_tag_not_found":
         return _dotted(loc + (ctx.get("discriminator", "name").strip("'"),)), "required key is missing"
     if typ in _PLAIN:
