@@ -205,11 +205,12 @@ def test_bad_rule_base_locations_and_values_are_located(tmp_path, old, new, mess
     assert any(message in str(p) for p in info.value.problems), str(info.value)
 
 
-def test_parquet_without_pyarrow_is_a_clear_error(tmp_path):
+def test_parquet_without_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
     import importlib.util
 
-    if importlib.util.find_spec("pyarrow") or importlib.util.find_spec("fastparquet"):
-        pytest.skip("a Parquet engine is installed")
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name in ("pyarrow", "fastparquet") else real(name, *a))
     with pytest.raises(InputError, match="argument --format: Parquet needs pyarrow"):
         run_sweep(_spec(tmp_path), tmp_path / "out", workers=1, fmt="parquet")
     assert not (tmp_path / "out").exists()
@@ -233,3 +234,19 @@ def test_cli_runs_on_two_local_worker_processes_with_a_progress_summary(tmp_path
     assert "6 ok, 0 failed, 0 already done, 0 not run" in r.stdout and "local cluster (2 processes)" in r.stdout
     assert "ok 6  failed 0  remaining 0" in r.stderr           # the progress bar's last state
     assert (out / "report.md").exists() and len(pd.read_csv(out / "runs.csv")) == 6
+
+
+def test_parquet_results_hold_the_same_runs_and_resume_by_run_id(tmp_path):
+    """--format parquet: the same runs as CSV, readable with pandas, and a rerun finds them done."""
+    pytest.importorskip("pyarrow")
+    spec = _spec(tmp_path)
+    csv = run_sweep(spec, tmp_path / "csv", workers=1)
+    pq = run_sweep(spec, tmp_path / "pq", workers=1, fmt="parquet")
+    assert pq.ok == csv.ok == 6
+    runs = pd.concat([pd.read_parquet(p) for p in sorted((tmp_path / "pq" / "runs").glob("*.parquet"))])
+    ref = pd.read_csv(tmp_path / "csv" / "runs.csv")
+    assert sorted(runs["run_id"]) == sorted(ref["run_id"])
+    merged = runs.set_index("run_id")["total_error"].sort_index()
+    assert merged.to_numpy() == pytest.approx(ref.set_index("run_id")["total_error"].sort_index().to_numpy(), rel=1e-9)
+    again = run_sweep(spec, tmp_path / "pq", workers=1, fmt="parquet")
+    assert again.ok == 0 and again.skipped == 6
