@@ -139,7 +139,11 @@ def _parse(sub: Submission, text: str) -> RuleBase | None:
         sub.refuse("invalid", f"does not validate ({len(exc.problems)} problem(s) below); fix them, then "
                               f"check with `workbench check {sub.path.name}`", exc.problems)
         return None
-    except (RecursionError, OverflowError, ValueError, TypeError) as exc:  # reported, never swallowed
+    except RecursionError:
+        sub.refuse("invalid", "cannot be read as a rule base",
+                   [Problem(sub.id, "", "nested too deeply (arrays or tables inside each other); a rule base is flat")])
+        return None
+    except (OverflowError, ValueError, TypeError) as exc:  # reported, never swallowed
         sub.refuse("invalid", "cannot be read as a rule base", [Problem(sub.id, "", f"{type(exc).__name__}: {exc}")])
         return None
     sub.warnings = [p for p in semantic_problems(rb, sub.id) if p.severity == "warning"]
