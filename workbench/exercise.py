@@ -244,6 +244,8 @@ def load_exercise(path: str | Path) -> LoadedExercise:
     path = Path(path)
     if path.is_dir():
         path = path / "exercise.toml"
+    if not path.is_file():
+        raise InputError(Problem(str(path), "", "not found: name an exercise.toml or the folder holding it"))
     source = str(path)
     ex = validate(Exercise, read_toml(path), source)
     problems = _rubric_problems(ex, source)
