@@ -59,7 +59,7 @@ class Constraints(Definition):
 
     required_signals: list[Signal] = Field(default_factory=list, description="signals some input must read")
     required_commands: list[Command] = Field(default_factory=list, description="commands some output must drive")
-    modes: dict[str, Literal["command", "correction"]] = Field(
+    modes: dict[Command, Literal["command", "correction"]] = Field(
         default_factory=dict, description="command → the mode its output must use")
     terms: dict[str, int] = Field(default_factory=dict, description="signal or command → exact number of terms")
     max_terms: int = Field(9, ge=1, le=50, description="most terms of any variable")

@@ -21,6 +21,14 @@ _STATUS = {
 }
 
 
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (a PNG, for instance)."""
+    def write(fh: Any) -> None:
+        fh.write(data)
+
+    write_atomic(path, write, mode="wb")
+
+
 def _cell(text: str) -> str:
     """Text safe inside a Markdown table cell.
 
@@ -163,7 +171,7 @@ def write_all(result: Any, figures: bool = True, teacher: bool = False) -> list[
                     continue
                 png = folder / f"path_{slug(name)}.png"
                 data = path_png(run["columns"], g.submission.id, name)
-                write_atomic(png, lambda fh, d=data: fh.write(d), mode="wb")
+                write_bytes_atomic(png, data)
                 drawn.append((name, png.name))
                 written.append(png)
         md = feedback_markdown(g, ex, drawn)
