@@ -143,7 +143,8 @@ def test_constraints_break_gives_zero_with_located_reasons(tmp_path):
         "mine.toml: inputs.range_error.terms.Z.shape: 'gaussmf' is not allowed here; use one of trimf, trapmf"]
     locked = read_submission("l.toml", _sub(tmp_path, "l.toml", STARTER.read_text().replace("[-13.0, -13.0, -8.0]", "[-13.0, -12.0, -8.0]")), ex)
     assert [str(p) for p in locked.problems] == [
-        "l.toml: outputs.omega: is locked in this exercise: its universe and terms must stay as in the starter"]
+        "l.toml: outputs.omega: is locked in this exercise and must stay as in the starter; changed: "
+        "term VSN: trimf [-13, -13, -8] → trimf [-13, -12, -8]"]
 
 
 @pytest.mark.skipif(not hasattr(os, "symlink"), reason="no symbolic links")

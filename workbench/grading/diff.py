@@ -69,7 +69,8 @@ def term_text(shape: str, params: list[float]) -> str:
     return f"{shape} [{', '.join(f'{p:g}' for p in params)}]"
 
 
-def _variable(kind: str, name: str, va: Any, vb: Any) -> VariableDiff:
+def variable_diff(kind: str, name: str, va: Any, vb: Any) -> VariableDiff:
+    """What changed in one variable from ``va`` to ``vb`` (either may be None: added or removed)."""
     if va is None or vb is None:
         return VariableDiff(kind, name, "added" if va is None else "removed")
     d = VariableDiff(kind, name, "same")
@@ -150,7 +151,7 @@ def diff_rulebases(a: RuleBase, b: RuleBase, labels: tuple[str, str] = ("A", "B"
     d.settings = [(k, ia[k], ib[k]) for k in ia if ia[k] != ib[k]]
     for kind, ga, gb in (("input", a.inputs, b.inputs), ("output", a.outputs, b.outputs)):
         for name in dict.fromkeys([*ga, *gb]):
-            d.variables.append(_variable(kind, name, ga.get(name), gb.get(name)))
+            d.variables.append(variable_diff(kind, name, ga.get(name), gb.get(name)))
     ra, rb_ = _rules(a), _rules(b)
     for key in dict.fromkeys([*ra, *rb_]):
         ea, eb = ra.get(key), rb_.get(key)

@@ -52,10 +52,16 @@ def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
     if not sub.valid:
         lines += ["## Not graded: what to fix first", "", f"Your file {sub.reason}.", ""]
         lines += [f"- {_code(str(p))}" for p in sub.problems]
-        if sub.problems:
+        name = Path(sub.id).name
+        if sub.status == "constraints":
+            lines += ["", "Each line names the file, then the part that breaks a rule of this exercise (the README "
+                          "says what you may change). Put those parts back as asked; "
+                          f"`workbench diff {info.starter} {name}` shows everything you changed from the starter."]
+        elif sub.problems:
             lines += ["", "Each line names the file, then the key (or line) that is wrong, then what is wrong. "
-                          f"Fix every line, run `workbench check {Path(sub.id).name}` until it prints `ok`, and hand it in again."]
-        lines += ["", "Every rubric item below scores 0 until the file validates.", ""]
+                          f"Fix every line, run `workbench check {name}` until it prints `ok` (it may find more "
+                          "once these are fixed), and hand it in again."]
+        lines += ["", "Every rubric item below scores 0 until the file validates and meets the exercise's rules.", ""]
     lines += ["## Rubric", "", "| result | item | points | measured | required |", "|---|---|---|---|---|"]
     for item in g.items:
         mark = "passed" if item.earned > 0 else ("failed" if sub.valid else "not graded")

@@ -150,11 +150,6 @@ def _parse(sub: Submission, text: str) -> RuleBase | None:
     return rb
 
 
-def _same_variable(a: Any, b: Any) -> bool:
-    return list(a.universe) == list(b.universe) and {k: (t.shape, list(t.params)) for k, t in a.terms.items()} == \
-        {k: (t.shape, list(t.params)) for k, t in b.terms.items()}
-
-
 def _rule_set(rb: RuleBase) -> list[tuple[Any, ...]]:
     return sorted((tuple(sorted(r.if_.items())), r.join if len(r.if_) > 1 else "", tuple(sorted(r.then.items())), r.weight)
                   for r in rb.rules)
@@ -197,15 +192,19 @@ def constraint_problems(rb: RuleBase, c: Constraints, starter: RuleBase | None, 
         out.append(Problem(source, "inference.lookup_refinement",
                            f"{inf.lookup_refinement} is above this exercise's {c.max_lookup_refinement}"))
     if starter is not None:
+        from workbench.grading.diff import variable_diff
+
         mine = {**rb.inputs, **rb.outputs}
         theirs = {**starter.inputs, **starter.outputs}
         for name in c.locked_variables:
             kind = "inputs" if name in starter.inputs else "outputs"
             if name not in mine:
                 out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: keep it as in the starter"))
-            elif not _same_variable(mine[name], theirs[name]):
-                out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: its universe and terms must "
-                                                             "stay as in the starter"))
+            else:
+                changes = variable_diff(kind, name, theirs[name], mine[name]).changes
+                if changes:
+                    out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise and must stay as in the "
+                                                                 f"starter; changed: {'; '.join(changes)}"))
         if c.locked_rules and _rule_set(rb) != _rule_set(starter):
             out.append(Problem(source, "rules", "the rules are locked in this exercise: keep them as in the starter"))
     return out
