@@ -174,3 +174,26 @@ def test_same_file_name_twice_gets_two_ids_and_folders():
     found, _ = collect([STARTER, STARTER])
     assert [sid for sid, _ in found] == ["starter.toml", "starter.toml (2)"]
     assert slug("starter.toml (2)") == "starter.toml_2"
+
+
+def test_failing_run_scores_its_items_zero_and_the_batch_goes_on(tmp_path):
+    hole = STARTER.read_text().replace("[0.3, 0.6, 1.0, 1.0]", "[0.3, 0.6, 0.7, 0.7]").replace(
+        'no_rule_fired = "hold"', 'no_rule_fired = "error"')
+    far = STARTER.read_text()
+    (tmp_path / "hole.toml").write_text(hole)
+    (tmp_path / "ok.toml").write_text(far)
+    ex_dir = tmp_path / "ex"
+    ex_dir.mkdir()
+    text = (EXERCISE / "exercise.toml").read_text().replace("../../../", ROOT.as_posix() + "/").replace(
+        'file = "teacher/', f'file = "{EXERCISE.as_posix()}/teacher/')
+    # start 0.8 m away from the reference: the range error leaves the covered part at once
+    scenario = (ROOT / "scenarios" / "paper.toml").read_text()
+    (ex_dir / "far.toml").write_text(scenario)
+    (ex_dir / "exercise.toml").write_text(text.replace(f'{ROOT.as_posix()}/scenarios/figure8.toml', "far.toml"))
+    result = grade_class(ex_dir, [tmp_path / "hole.toml", tmp_path / "ok.toml"], tmp_path / "out", workers=1, figures=False)
+    g = _by_id(result)
+    assert g["ok.toml"].score > 0
+    failed = g["hole.toml"].items[2]
+    assert failed.earned == 0
+    assert failed.lines[0].measured.startswith("the run failed: SimulationError: no fuzzy rule fired for output 'v' at t = 0 s")
+    assert failed.lines[1].measured == "" and failed.lines[1].scenario == "hidden scenario 1"
