@@ -95,3 +95,14 @@ def test_hidden_scenario_outside_teacher_folder_warns(tmp_path):
                      f'[[scenarios]]\nname = "a"\nfile = "{(ROOT / "scenarios/figure8.toml").as_posix()}"\nhidden = true\n')
     warnings = [w.location for w in check_file(path)]
     assert "scenarios[0].file" in warnings and "exercise.readme" in warnings
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "exercises").glob("*/**/*.toml")), ids=lambda p: str(p.relative_to(ROOT)))
+def test_shipped_exercise_rulebases_round_trip(path):
+    from workbench.check import kind_of
+    from workbench.fuzzy.definition import dumps, load, loads
+
+    if kind_of(path) != "rulebase":
+        return
+    rb = load(path)
+    assert loads(dumps(rb), "again") == rb

@@ -197,3 +197,11 @@ def test_failing_run_scores_its_items_zero_and_the_batch_goes_on(tmp_path):
     assert failed.earned == 0
     assert failed.lines[0].measured.startswith("the run failed: SimulationError: no fuzzy rule fired for output 'v' at t = 0 s")
     assert failed.lines[1].measured == "" and failed.lines[1].scenario == "hidden scenario 1"
+
+
+def test_ids_with_the_same_folder_name_get_distinct_folders(tmp_path):
+    (tmp_path / "a b.toml").write_text("")
+    (tmp_path / "a_b.toml").write_text("")
+    result = grade_class(EXERCISE, [tmp_path], tmp_path / "out", workers=1)
+    assert sorted(p.name for p in (tmp_path / "out" / "submissions").iterdir()) == ["a_b.toml", "a_b.toml_2"]
+    assert len(result.graded) == 2

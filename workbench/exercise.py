@@ -205,6 +205,9 @@ def _scenario(entry: ScenarioEntry, folder: Path, where: str, source: str) -> An
     except InputError as exc:
         raise InputError([Problem(source, f"{where}.file", f"{entry.file} does not load: {p}") for p in exc.problems]) from None
     sc = loaded.scenario
+    if sc.trajectory.name == "csv":
+        raise InputError(Problem(source, f"{where}.file", f"{entry.file}: CSV trajectories cannot be graded yet "
+                                                          "(the sweep engine does not carry them)"))
     update: dict[str, Any] = {"name": entry.name}
     if entry.duration is not None:
         update["simulation"] = sc.simulation.model_copy(update={"duration": entry.duration})

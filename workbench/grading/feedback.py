@@ -100,6 +100,21 @@ def _ranked(graded: list[Any]) -> list[Any]:
     return sorted(graded, key=lambda g: (-g.score, g.submission.id))
 
 
+def folders(result: Any) -> dict[str, str]:
+    """Submission id → its folder name under ``submissions/`` (safe, and distinct even when two ids
+    make the same :func:`slug`)."""
+    out: dict[str, str] = {}
+    used: set[str] = set()
+    for g in result.graded:
+        base = name = slug(g.submission.id)
+        k = 2
+        while name in used:
+            name, k = f"{base}_{k}", k + 1
+        used.add(name)
+        out[g.submission.id] = name
+    return out
+
+
 def leaderboard_markdown(result: Any) -> str:
     """The class leaderboard: rank, score, every item passed (✓) or not, the reason of a 0."""
     ex = result.exercise
@@ -110,10 +125,11 @@ def leaderboard_markdown(result: Any) -> str:
              + "; ".join(f"item {k + 1} = {_cell(g.text)} ({g.points:g} points)"
                          for k, g in enumerate(result.graded[0].items)) + ".", "",
              head, "|" + "---|" * (len(items) + 5)]
+    where = folders(result)
     for rank, g in enumerate(_ranked(result.graded), 1):
         marks = " | ".join("✓" if i.earned > 0 else "✗" for i in g.items)
         note = "" if g.submission.valid else f"{_STATUS[g.submission.status]} (see its feedback)"
-        link = f"[{_cell(g.submission.id)}](submissions/{slug(g.submission.id)}/feedback.html)"
+        link = f"[{_cell(g.submission.id)}](submissions/{where[g.submission.id]}/feedback.html)"
         lines.append(f"| {rank} | {link} | {g.score:g} / {g.max_score:g} | {100 * g.score / g.max_score:.0f} | {marks} | {_cell(note)} |")
     return "\n".join(lines) + "\n"
 
@@ -166,8 +182,9 @@ def write_all(result: Any, figures: bool = True, teacher: bool = False) -> list[
 
     ex, out = result.exercise, result.out
     written: list[Path] = []
+    where = folders(result)
     for g in result.graded:
-        folder = out / "submissions" / slug(g.submission.id)
+        folder = out / "submissions" / where[g.submission.id]
         drawn: list[tuple[str, str]] = []
         if figures and g.submission.valid:
             from workbench.report.grade_plots import path_png
