@@ -106,3 +106,13 @@ def test_shipped_exercise_rulebases_round_trip(path):
         return
     rb = load(path)
     assert loads(dumps(rb), "again") == rb
+
+
+def test_every_rubric_check_has_a_scorer():
+    import typing
+
+    from workbench.exercise import RubricItem
+    from workbench.grading.rubric import CHECKS
+
+    kinds = {typing.get_args(m.model_fields["check"].annotation)[0] for m in typing.get_args(typing.get_args(RubricItem)[0])}
+    assert kinds == set(CHECKS)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from workbench.exercise import Beats, Corridor, Coupled, LoadedExercise, MetricItem, NoCoverageHoles, Validates
 from workbench.grading.measures import UNITS, WORDS, measure
@@ -67,25 +67,6 @@ def bound_text(low: float | None, high: float | None, unit: str) -> str:
     return f"≤ {fmt(high, unit)}" if high is not None else f"≥ {fmt(low, unit)}"  # type: ignore[arg-type]
 
 
-def describe(item: Any) -> str:
-    """The item's text, or one generated from its keys."""
-    if item.text:
-        return str(item.text)
-    after = f" from t = {item.after:g} s on" if getattr(item, "after", 0.0) else ""
-    if isinstance(item, Validates):
-        return "The file validates and meets the exercise's constraints"
-    if isinstance(item, NoCoverageHoles):
-        return "No coverage holes: every input value inside the universes fires a rule of every output"
-    if isinstance(item, Coupled):
-        return f"A rule for {item.command} reads two inputs at once (a coupled rule)"
-    if isinstance(item, Corridor):
-        return f"The robot stays within {item.half_width:g} m of the reference path{after}"
-    if isinstance(item, Beats):
-        times = "" if item.factor == 1.0 else f"{item.factor:g} × "
-        return f"{WORDS.get(item.metric, item.metric).capitalize()}{after} at most {times}that of the {item.controller} controller"
-    return f"{WORDS.get(item.metric, item.metric).capitalize()}{after}"
-
-
 Run = Mapping[str, Any]   # {"ok": bool, "error": str, "columns": dict, "ts": float, "band": float}
 
 
@@ -93,6 +74,80 @@ def _value(run: Run, metric: str, after: float) -> float:
     cols = dict(run["columns"])
     cols["path_x"], cols["path_y"] = cols["x_ref"], cols["y_ref"]
     return measure(metric, cols, run["ts"], run["band"], after)
+
+
+def _words(metric: str) -> str:
+    return WORDS.get(metric, metric).capitalize()
+
+
+def _after(item: Any) -> str:
+    return f" from t = {item.after:g} s on" if getattr(item, "after", 0.0) else ""
+
+
+# -- checks on the file alone: item, submission -> (lines, passed) ------------------------------
+
+def _validates(item: Validates, sub: Submission) -> tuple[list[Line], bool]:
+    return [], sub.valid
+
+
+def _holes(item: NoCoverageHoles, sub: Submission) -> tuple[list[Line], bool]:
+    holes = [w for w in sub.warnings if w.message.startswith("coverage hole")]
+    return [Line("", False, str(w), "no hole") for w in holes], not holes
+
+
+def _coupled(item: Coupled, sub: Submission) -> tuple[list[Line], bool]:
+    rb = sub.rulebase
+    if rb is None:
+        return [], False
+    outs = [n for n, o in rb.outputs.items() if o.command == item.command]
+    found = [rb.label(i) for i, r in enumerate(rb.rules) if len(r.if_) >= 2 and any(o in r.then for o in outs)]
+    text = f"{len(found)} coupled rule(s)" + (f": {', '.join(found[:5])}" if found else "")
+    return [Line("", bool(found), text, "at least 1")], bool(found)
+
+
+# -- checks on each run: item, run, baseline runs, scenario -> (value, passed, required, unit) -----
+
+def _metric(item: MetricItem, run: Run, baseline: Mapping[tuple[str, str], Run], scenario: str
+            ) -> tuple[float, bool, str, str]:
+    unit = UNITS.get(item.metric, "")
+    value = _value(run, item.metric, item.after)
+    ok = math.isfinite(value) and (item.max is None or value <= item.max) and (item.min is None or value >= item.min)
+    return value, ok, bound_text(item.min, item.max, unit), unit
+
+
+def _corridor(item: Corridor, run: Run, baseline: Mapping[tuple[str, str], Run], scenario: str
+              ) -> tuple[float, bool, str, str]:
+    value = _value(run, "path_deviation", item.after)
+    return value, math.isfinite(value) and value <= item.half_width, f"≤ {fmt(item.half_width, 'm')}", "m"
+
+
+def _beats(item: Beats, run: Run, baseline: Mapping[tuple[str, str], Run], scenario: str
+           ) -> tuple[float, bool, str, str]:
+    unit = UNITS.get(item.metric, "")
+    value = _value(run, item.metric, item.after)
+    base = baseline.get((item.controller, scenario))
+    limit = _value(base, item.metric, item.after) * item.factor if base is not None and base["ok"] else math.nan
+    ok = math.isfinite(value) and math.isfinite(limit) and value <= limit
+    return value, ok, f"≤ {fmt(limit, unit)} ({item.controller}{'' if item.factor == 1.0 else f' × {item.factor:g}'})", unit
+
+
+#: check → (default text, scorer on the file or None, scorer per run or None).
+CHECKS: dict[str, tuple[Callable[[Any], str], Callable[..., tuple[list[Line], bool]] | None,
+                        Callable[..., tuple[float, bool, str, str]] | None]] = {
+    "validates": (lambda i: "The file validates and meets the exercise's constraints", _validates, None),
+    "no_coverage_holes": (lambda i: "No coverage holes: every input value inside the universes fires a rule of every "
+                                    "output", _holes, None),
+    "coupled": (lambda i: f"A rule for {i.command} reads two inputs at once (a coupled rule)", _coupled, None),
+    "metric": (lambda i: f"{_words(i.metric)}{_after(i)}", None, _metric),
+    "corridor": (lambda i: f"The robot stays within {i.half_width:g} m of the reference path{_after(i)}", None, _corridor),
+    "beats": (lambda i: f"{_words(i.metric)}{_after(i)} at most {'' if i.factor == 1.0 else f'{i.factor:g} × '}that of "
+                        f"the {i.controller} controller", None, _beats),
+}
+
+
+def describe(item: Any) -> str:
+    """The item's text, or one generated from its keys."""
+    return str(item.text) if item.text else CHECKS[item.check][0](item)
 
 
 def _line(ex: LoadedExercise, scenario: str, passed: bool, measured: str, required: str, value: float) -> Line:
@@ -106,44 +161,18 @@ def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str
     """Score ``item`` for ``sub`` from its runs (scenario → run) and the baseline runs
     ((controller, scenario) → run)."""
     res = ItemResult(describe(item), item.points, 0.0, item.hint)
-    if isinstance(item, Validates):
-        res.earned = item.points if sub.valid else 0.0
+    _, on_file, on_run = CHECKS[item.check]
+    if on_file is not None:
+        res.lines, passed = on_file(item, sub)
+        res.earned = item.points if sub.valid and passed else 0.0
         return res
-    if isinstance(item, NoCoverageHoles):
-        holes = [w for w in sub.warnings if w.message.startswith("coverage hole")]
-        res.lines = [Line("", False, str(w), "no hole") for w in holes]
-        res.earned = item.points if sub.valid and not holes else 0.0
-        return res
-    if isinstance(item, Coupled):
-        rb = sub.rulebase
-        outs = [n for n, o in rb.outputs.items() if o.command == item.command] if rb is not None else []
-        found = [rb.label(i) for i, r in enumerate(rb.rules) if len(r.if_) >= 2 and any(o in r.then for o in outs)] \
-            if rb is not None else []
-        res.lines = [Line("", bool(found), f"{len(found)} coupled rule(s)" + (f": {', '.join(found[:5])}" if found else ""),
-                          "at least 1")]
-        res.earned = item.points if found else 0.0
-        return res
-    names = item.scenarios or list(ex.scenarios)
-    for name in names:
+    for name in item.scenarios or list(ex.scenarios):
         run = runs.get(name)
         if run is None or not run["ok"]:
             why = "the run stopped with an error" if ex.is_hidden(name) or run is None else f"the run failed: {run['error']}"
             res.lines.append(_line(ex, name, False, why, "", math.nan))
             continue
-        metric = item.metric if isinstance(item, (MetricItem, Beats)) else "path_deviation"
-        unit = UNITS.get(metric, "")
-        value = _value(run, metric, item.after)
-        if isinstance(item, MetricItem):
-            ok = math.isfinite(value) and (item.max is None or value <= item.max) and (item.min is None or value >= item.min)
-            required = bound_text(item.min, item.max, unit)
-        elif isinstance(item, Corridor):
-            ok = math.isfinite(value) and value <= item.half_width
-            required = f"≤ {fmt(item.half_width, 'm')}"
-        else:
-            base = baseline.get((item.controller, name))
-            limit = _value(base, metric, item.after) * item.factor if base is not None and base["ok"] else math.nan
-            ok = math.isfinite(value) and math.isfinite(limit) and value <= limit
-            required = f"≤ {fmt(limit, unit)} ({item.controller}{'' if item.factor == 1.0 else f' × {item.factor:g}'})"
+        value, ok, required, unit = on_run(item, run, baseline, name)  # type: ignore[misc]
         res.lines.append(_line(ex, name, ok, fmt(value, unit), required, value))
     res.earned = item.points if sub.valid and res.lines and all(line.passed for line in res.lines) else 0.0
     return res
