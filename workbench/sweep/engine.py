@@ -102,6 +102,22 @@ def _dask(client: Any, pending: list[Task], record: bool, workers: int) -> Itera
             yield [{"row": _row(t, None, f"worker: {error}", 0.0), "steps": None} for t in owner[fut.key]]
 
 
+def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
+    """A local Dask cluster of ``n`` single-threaded workers and its client (shared by
+    :func:`run_sweep` and :func:`run_tasks`)."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    # Forked workers start with the workbench already imported; spawned ones spend seconds
+    # importing SciPy, python-control and scikit-fuzzy (about 7 s each on a shared 2-core VM).
+    method = "fork" if sys.platform == "linux" else dask.config.get("distributed.worker.multiprocessing-method")
+    # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
+    with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
+                               silence_logs=logging.CRITICAL)
+    return cluster, Client(cluster)
+
+
 def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, limit: int | None = None,
               controllers: list[str] | None = None, fmt: str = "csv", processes: bool = True,
@@ -122,17 +138,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
             client = connect(scheduler, connect_timeout)
             n, mode = max(1, len(client.scheduler_info().get("workers", {}))), f"scheduler {scheduler}"
         elif n > 1:
-            import dask
-            from distributed import Client, LocalCluster
-
-            # Forked workers start with the workbench already imported; spawned ones spend seconds
-            # importing SciPy, python-control and scikit-fuzzy (about 7 s each on a shared 2-core VM).
-            method = "fork" if sys.platform == "linux" else dask.config.get("distributed.worker.multiprocessing-method")
-            # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
-            with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                                       silence_logs=logging.CRITICAL)
-            client = Client(cluster)
+            cluster, client = local_cluster(n, processes)
             mode = f"local cluster ({n} {'processes' if processes else 'threads'})"
         else:
             mode = "in-process"
@@ -176,11 +182,7 @@ def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str |
             client = connect(scheduler, connect_timeout)
             n = max(1, len(client.scheduler_info().get("workers", {})))
         elif n > 1 and len(pending) > 1:
-            from distributed import Client, LocalCluster
-
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                                   silence_logs=logging.CRITICAL)
-            client = Client(cluster)
+            cluster, client = local_cluster(n, processes)
         done: dict[str, dict[str, Any]] = {}
         state = Progress(0, 0, len(pending), 0, 0.0)
         t0 = time.perf_counter()
