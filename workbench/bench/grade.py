@@ -53,7 +53,7 @@ def suite(quick: bool) -> list[Figure]:
         wall = time.perf_counter() - t0
     graded = sum(g.submission.valid for g in result.graded)
     full = sum(g.score == g.max_score for g in result.graded)
-    return [Figure(f"grade: {n} submissions against range_lag (2 scenarios each), 2 local workers", wall, "s",
+    return [Figure("grade_submissions_2_workers", wall, "s",
                    target="<= 60 s" if n == 30 else "", target_met=(wall <= 60.0) if n == 30 else None,
-                   note=f"{graded} graded ({result.runs} runs), {n - graded} refused, {full} full marks; includes "
+                   note=f"{n} submissions against range_lag (2 scenarios each), 2 local workers: {graded} graded ({result.runs} runs), {n - graded} refused, {full} full marks; includes "
                         f"cluster start-up, figures and feedback; 1-min load {load:.1f}")]

@@ -84,11 +84,11 @@ def suite(quick: bool) -> list[Figure]:
         two, ok2 = _wall(spec, Path(tmp) / "two", 2)
     label = f"{runs} closed-loop runs (301 steps, {note}), 2 local workers"
     return [
-        Figure(f"sweep: {label}", two, "s", target="<= 30 s" if runs == 1000 else "",
-               target_met=(two <= 30.0) if runs == 1000 else None, note=f"{ok2} ok; includes cluster start-up and runs.csv"),
-        Figure(f"sweep: same {runs} runs in-process (1 worker)", one, "s", note=f"{ok1} ok"),
-        Figure("sweep: speed-up of 2 workers over 1", one / two, "x",
+        Figure("sweep_runs_2_workers", two, "s", target="<= 30 s" if runs == 1000 else "",
+               target_met=(two <= 30.0) if runs == 1000 else None, note=f"{label}: {ok2} ok; includes cluster start-up and runs.csv"),
+        Figure("sweep_runs_in_process", one, "s", note=f"same {runs} runs, 1 worker: {ok1} ok"),
+        Figure("sweep_speedup_2_workers", one / two, "x",
                note=f"{os.cpu_count()} cores, 1-min load average {load:.1f} at the start (shared machine)"),
-        Figure("sweep: machine ceiling, 2 CPU-bound processes over 1", parallel_ceiling(), "x",
-               note="measured after the sweeps, a moment of the shared load: context, not a bound"),
+        Figure("sweep_machine_ceiling_2_processes", parallel_ceiling(), "x",
+               note="2 CPU-bound processes over 1, measured after the sweeps, a moment of the shared load: context, not a bound"),
     ]
