@@ -64,7 +64,9 @@ class StabilityTable:
 
     @property
     def uncontrollable_steps(self) -> np.ndarray:
-        """Steps where (A(k), B(k)) is numerically not controllable."""
+        """Steps where (A(k), B(k)) is numerically not controllable (none recorded: empty)."""
+        if "controllable" not in self.columns:
+            return self.columns["step"][:0]
         return self.columns["step"][~self.columns["controllable"].astype(bool)]
 
     def summary(self) -> dict[str, Any]:
@@ -184,9 +186,10 @@ def write_csv(table: StabilityTable, path: Any) -> None:
 
     def write(fh: Any) -> None:
         w = csv.writer(fh)
-        w.writerow(COLUMNS)
+        names = list(table.columns)
+        w.writerow(names)
         for i in range(len(table.columns["step"])):
-            w.writerow([_fmt(table.columns[c][i]) for c in COLUMNS])
+            w.writerow([_fmt(table.columns[c][i]) for c in names])
 
     write_atomic(path, write)
 

@@ -17,9 +17,14 @@ from workbench.cli.options import controller_options, gather_options
               help="Output folder for stability_<controller>.csv and .png (default: runs/<scenario>/stability).")
 @click.option("--method", type=click.Choice(["euler", "zoh", "tustin"]), default="euler", show_default=True,
               help="Discretisation of the error model for controllers without their own (euler = Eq. 25).")
+@click.option("--along-run", is_flag=True,
+              help="Also linearise each law at the errors of its own simulated run (meaningful for laws, like the "
+                   "paper's fuzzy one, that have no linearisation at zero error).")
 def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, sets: tuple[str, ...],
-              rulebase: Path | None, engine: str | None, mpc_settings: Path | None, method: str) -> None:
+              rulebase: Path | None, engine: str | None, mpc_settings: Path | None, method: str, along_run: bool) -> None:
     """Spectral radius of A(k) − B·K(k) and controllability of (A(k), B) at every step of SCENARIO."""
+    import numpy as np
+
     from workbench.files import check_writable_dir
     from workbench.report.stability_plots import stability_figure
     from workbench.stability import run_stability, write_csv
@@ -40,6 +45,19 @@ def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, se
             click.echo(f"{'':10s} the law is not differentiable at the reference at {len(s['non_differentiable_steps'])} step(s): "
                        "its linearisation, and so its poles there, are not meaningful")
         click.echo(f"wrote {csv_path}, {png}")
+    if along_run:
+        from workbench.stability_run import run_along
+
+        for table in run_along(loaded, names, options):
+            csv_path = out / f"stability_run_{table.controller}.csv"
+            write_csv(table, csv_path)
+            png = stability_figure(csv_path, out / f"stability_run_{table.controller}.png",
+                                   f"{table.controller} on {loaded.name}: closed loop linearised along its run")
+            s = table.summary()
+            click.echo(f"{table.controller:10s} {loaded.name} along its run: median spectral radius "
+                       f"{float(np.median(table.columns['spectral_radius'])):.4f}, {len(s['unstable_steps'])} step(s) with rho >= 1"
+                       f"{_list(s['unstable_steps'])}")
+            click.echo(f"wrote {csv_path}, {png}")
 
 
 def _list(steps: list[int], n: int = 8) -> str:

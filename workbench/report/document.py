@@ -90,7 +90,7 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
 
     out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art))
     if "stability" in rep.figures:
-        out.extend(extras.stability_sections(spec, planned, folder, art))
+        out.extend(extras.stability_sections(spec, planned, folder, art, steps))
 
     notes = {n: by_name[n].scenario.notes for n in scenarios}
     out.append(("Paper versus workbench", paper_versus_workbench(runs, spec.spec.paper, paper_scn, rep.metrics, notes)))

@@ -43,7 +43,7 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     return out
 
 
-def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) -> list[Section]:
+def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any) -> list[Section]:
     """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario."""
     import numpy as np
 
@@ -59,6 +59,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) ->
     rows = ["| scenario | controller | steps with ρ ≥ 1 | max ρ | steps not controllable | steps where the law is not differentiable |",
             "|---|---|---|---|---|---|"]
     seen: set[tuple[str, str]] = set()
+    run_rows = ["| scenario | controller | median ρ along its run | steps with ρ ≥ 1 |", "|:---|:---|---:|---:|"]
     for r in planned:
         if r.spec.type in ("fuzzy",) and r.options.get("engine") == "skfuzzy":
             continue  # same law as the fast engine; analysed once
@@ -79,9 +80,33 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any) ->
             return [csv, png]
 
         art.make(name, art.key("stability", r.key), draw)
+        if r.spec.type == "fuzzy":
+            run_name = f"stability_run_{r.label}_{r.scenario.name}"
+            run_csv, run_png = f"tables/{run_name}.csv", f"figures/{run_name}.png"
+
+            def draw_run(r: Any = r, sc: Any = sc, csv: str = run_csv, png: str = run_png) -> list[str]:
+                from workbench.stability import write_csv
+                from workbench.stability_run import analyse_run
+
+                mine = steps[(steps["scenario"].astype(str) == r.scenario.name) & (steps["controller"].astype(str) == r.label)]
+                table = analyse_run(build(r, spec), sc.reference(), sc.simulation.ts, mine[["e1", "e2", "e3"]].to_numpy())
+                write_csv(table, folder / csv)
+                stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}: linearised along its run")
+                return [csv, png]
+
+            art.make(run_name, art.key("stability_run", r.key), draw_run)
+            along = read_table(folder / run_csv)
+            lines.append(f"![{run_name}]({run_png})")
+            run_rows.append(f"| {r.scenario.name} | {r.label} | {float(np.median(along['spectral_radius'])):.3g} | "
+                            f"{int(np.sum(along['unstable']))} of {len(along['step'])} |")
         c = read_table(folder / csv)
         rows.append(f"| {r.scenario.name} | {r.label} | {int(np.sum(c['unstable']))} | {float(np.max(c['spectral_radius'])):.4g} | "
                     f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} | "
                     f"{int(np.sum(~np.asarray(c.get('differentiable', np.ones(1, bool)), dtype=bool)))} |")
         lines.append(f"![{name}]({png})")
-    return [("Stability along the reference", "\n\n".join([lines[0], "\n".join(rows), *lines[1:]]))]
+    parts = [lines[0], "\n".join(rows)]
+    if len(run_rows) > 2:
+        parts += ["Because the fuzzy law has no linearisation at zero error, it is also linearised at the errors of its "
+                  "own run: the Jacobian of the closed-loop error map e(k+1) = e + Ts·f(e, u(e)) at the recorded e(k) "
+                  "(equal to A(k) − B·K(k) at e = 0). Limits are left out, as above.", "\n".join(run_rows)]
+    return [("Stability along the reference", "\n\n".join([*parts, *lines[1:]]))]

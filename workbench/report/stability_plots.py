@@ -55,7 +55,7 @@ def plot_spectral_radius(ax: Axes, table: Table, label: str | None = None) -> li
     bad = table["unstable"].astype(bool)
     if bad.any():
         handles.append(ax.scatter(t[bad], rho[bad], s=12, color="tab:red", zorder=3, label="ρ ≥ 1"))
-    for i, (a, b) in enumerate(_spans(t, ~table["controllable"].astype(bool))):
+    for i, (a, b) in enumerate(_spans(t, ~table["controllable"].astype(bool)) if "controllable" in table else []):
         handles.append(ax.axvspan(a, b, color="tab:orange", alpha=0.3, label="not controllable" if i == 0 else None))
     if float(np.max(rho)) > 10.0:
         ax.set_yscale("log")
@@ -63,7 +63,8 @@ def plot_spectral_radius(ax: Axes, table: Table, label: str | None = None) -> li
     if rough.any():
         handles.append(ax.scatter(t[rough], rho[rough], s=14, marker="x", color="k", zorder=4,
                                   label="law not differentiable (poles not meaningful)"))
-        handles.append(ax.text(0.5, 0.5, f"law not differentiable at the reference\nat {int(rough.sum())} of {len(t)} steps:\n"
+    if rough.mean() > 0.1 if rough.size else False:
+        handles.append(ax.text(0.5, 0.5, f"law not differentiable at the linearisation point\nat {int(rough.sum())} of {len(t)} steps:\n"
                                "no linearisation, poles not meaningful", transform=ax.transAxes, ha="center",
                                va="center", fontsize="small", bbox={"facecolor": "white", "alpha": 0.8}))
     ax.set_xlabel("t [s]")
@@ -101,7 +102,7 @@ def stability_figure(csv_path: str | Path, png_path: str | Path, title: str = ""
 
     fig = new_figure(11, 4.2, top=0.55 if title else 0.35)
     ax_rho, ax_poles = fig.subplots(1, 2, width_ratios=[1.7, 1], gridspec_kw={"wspace": 0.25})
-    plot_spectral_radius(ax_rho, table)
+    plot_spectral_radius(ax_rho, table, None if "controllable" in table else "spectral radius ρ(∂F/∂e) along the run")
     plot_poles(ax_poles, table)
     if title:
         fig.suptitle(title)
