@@ -107,3 +107,23 @@ def test_help_does_not_import_the_numeric_stack():
             "if m in sys.modules]; print(bad)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT).stdout.strip()
     assert out == "[]"
+
+
+def test_a_run_longer_than_the_sample_cap_is_refused(tmp_path):
+    (tmp_path / "s.toml").write_text(PAPER.replace("duration = 30.0", "duration = 1e9"))
+    res = run_cli("run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert "duration/ts = 1e+10 samples, more than the 2,000,000 a run may have" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("out", ["/proc/wb-test", "/sys/wb-test"])
+def test_output_folder_that_cannot_be_created(out):
+    res = run_cli("run", "scenarios/paper.toml", "--out", out)
+    assert res.returncode == 2 and "Traceback" not in res.stderr and "is not writable" in res.stderr
+
+
+def test_bench_json_path_is_checked_before_measuring(tmp_path):
+    (tmp_path / "f").write_text("x")
+    res = run_cli("bench", "--only", "simulation", "--json", str(tmp_path / "f" / "b.json"))
+    assert res.returncode == 2 and "argument --json" in res.stderr and "workbench bench" not in res.stdout

@@ -100,3 +100,17 @@ def test_no_rule_fired_policy_error_stops_the_run(tmp_path: Path) -> None:
     res = run_cli("run", "scenarios/paper.toml", "--controller", "fuzzy", "--rulebase", str(holey),
                   "--set", "fuzzy.no_rule_fired=error", "--out", str(tmp_path / "o"))
     assert res.returncode == 2 and "no fuzzy rule fired for output 'v'" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_convert_never_overwrites_its_input_or_an_existing_file(tmp_path):
+    src = tmp_path / "rb.toml"
+    src.write_text((ROOT / "rulebases" / "paper.toml").read_text())
+    before = src.read_text()
+    res = run_cli("convert", str(src), str(src))
+    assert res.returncode == 2 and "is the input file" in res.stderr and src.read_text() == before
+    (tmp_path / "out.fis").write_text("keep me")
+    res = run_cli("convert", str(src), str(tmp_path / "out.fis"))
+    assert res.returncode == 2 and "exists; pass --force" in res.stderr
+    assert (tmp_path / "out.fis").read_text() == "keep me"
+    assert run_cli("convert", str(src), str(tmp_path / "out.fis"), "--force").returncode == 0
+    assert (tmp_path / "out.fis").read_text().startswith("[System]")

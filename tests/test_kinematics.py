@@ -27,8 +27,8 @@ def test_arc_is_exact_on_a_straight_line():
 
 
 @pytest.mark.parametrize("dth", [1e-12, 0.999e-6, 1.001e-6, 1e-3])
-def test_arc_series_branch_matches_the_closed_form_at_the_switch(dth):
-    """Either side of the small-angle switch, the step equals the circle computed in extended steps."""
+def test_arc_is_accurate_for_tiny_and_small_turns(dth):
+    """For tiny and small turns the step equals the series of the exact circle: no 1 − cos cancellation."""
     ts, v = 0.1, 0.4
     omega = dth / ts
     x, y, _ = arc(0.0, 0.0, 0.0, v, omega, ts)

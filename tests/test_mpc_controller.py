@@ -181,3 +181,19 @@ def test_qp_diagnostics_are_recorded(runs) -> None:  # type: ignore[no-untyped-d
     d = runs[("paper", "mpc_qp")].diagnostics
     assert set(d) == {"u1", "u2", "qp_status", "qp_iterations", "qp_fallback"}
     assert (d["qp_iterations"] > 0).all()
+
+
+def test_constrained_variant_starts_from_the_scenarios_wheel_speeds(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A run that starts moving: mpc_qp bounds its first wheel change from the scenario's initial
+    wheel speeds, so Eq. 10 never has to act, not even on the first samples."""
+    from workbench.runner import run_scenario
+
+    text = (ROOT / "scenarios" / "figure8.toml").read_text().replace("wheel_speeds = [0.0, 0.0]", "wheel_speeds = [0.4, 0.4]")
+    assert "wheel_speeds = [0.4, 0.4]" in text
+    (tmp_path / "moving.toml").write_text(text)
+    result, = run_scenario(tmp_path / "moving.toml", ["mpc_qp"])
+    c = result.columns
+    assert not c["accel_limited"].any() and not c["saturated"].any()
+    rb = RobotParams(axle_length=1.0 / 13.0)
+    right = c["v_cmd"] + 0.5 * rb.axle_length * c["omega_cmd"]
+    assert abs(right[0] - 0.4) <= rb.max_wheel_acceleration * TS + 1e-9

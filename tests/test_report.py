@@ -191,3 +191,20 @@ def test_html_report_renders_in_headless_chromium(built, tmp_path):
     img = Image.open(out / "screenshot.png").convert("L")
     lo, hi = img.getextrema()
     assert hi - lo > 100                                          # not a blank page
+
+
+def test_fuzzy_without_a_rulebase_key_is_keyed_on_the_default_rule_base(tmp_path, monkeypatch):
+    """A spec that leaves out `rulebase` uses rulebases/paper.toml; editing that file recomputes the run."""
+    (tmp_path / "rulebases").mkdir()
+    rb = tmp_path / "rulebases" / "paper.toml"
+    rb.write_text((ROOT / "rulebases" / "paper.toml").read_text())
+    (tmp_path / "line.toml").write_text(LINE.format(duration=3.0))
+    (tmp_path / "spec.toml").write_text('[report]\nscenarios = ["line.toml"]\nfigures = ["errors"]\ntables = ["metrics"]\n'
+                                        '[[controllers]]\ntype = "fuzzy"\n')
+    monkeypatch.chdir(tmp_path)
+    first = build_report(tmp_path / "spec.toml", tmp_path / "rep")
+    assert first.computed == ["fuzzy@line"]
+    assert str(rb.resolve()) in json.loads((tmp_path / "rep" / "manifest.json").read_text())["inputs"]
+    assert build_report(tmp_path / "spec.toml", tmp_path / "rep").reused == ["fuzzy@line"]
+    rb.write_text(rb.read_text().replace("params = [0.0, 0.0, 0.01]", "params = [0.0, 0.0, 0.02]", 1))
+    assert build_report(tmp_path / "spec.toml", tmp_path / "rep").computed == ["fuzzy@line"]

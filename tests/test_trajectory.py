@@ -65,8 +65,17 @@ def test_circle_has_constant_speed_and_turn_rate_v_over_r():
 
 def test_line_at_rest_holds_its_heading():
     r = sample(Line(name="line", heading=0.7, speed=0.0), 0.1, 10)
-    assert np.isfinite(r.theta).all() and np.ptp(r.theta) == 0.0
+    assert r.theta == pytest.approx(np.full(len(r), 0.7))
     assert (r.v == 0).all() and (r.omega == 0).all()
+
+
+@pytest.mark.parametrize("radius, speed, ts", [(0.05, 0.4, 0.2), (0.05, 0.4, 0.3), (0.03, 0.39, 0.1), (0.05, -0.4, 0.25)])
+def test_fast_turns_are_not_mistaken_for_cusps(radius, speed, ts):
+    """ω·Ts up to 3.9 rad per sample: S_r keeps its sign and θ_r advances by ω·Ts each sample."""
+    w = speed / radius
+    r = sample(Circle(name="circle", radius=radius, speed=speed), ts, 40, lookahead=0)
+    assert r.v == pytest.approx(np.full(len(r), abs(speed)))
+    assert np.diff(r.theta) == pytest.approx(np.full(len(r) - 1, w * ts))
 
 
 def _csv(tmp_path, rows, header="t,x,y"):

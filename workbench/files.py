@@ -64,6 +64,8 @@ def parse_toml(raw: bytes | str, source: str) -> dict[str, Any]:
         text = raw
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise InputError(Problem(source, "", "TOML nested too deeply to read")) from None
     except tomllib.TOMLDecodeError as exc:
         msg = str(exc)
         m = _TOML_POS.search(msg)
@@ -218,6 +220,15 @@ def sha256_text(text: str | bytes) -> str:
     return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
 def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w") -> None:
     """Write a file through ``write(handle)`` into a temporary file, then rename it into place.
 
@@ -226,6 +237,7 @@ def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w"
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.chmod(tmp, 0o666 & ~_UMASK)   # mkstemp makes 0600 files; outputs get the usual permissions
     try:
         handle = os.fdopen(fd, mode) if "b" in mode else os.fdopen(fd, mode, newline="", encoding="utf-8")
         with handle as fh:
@@ -242,13 +254,19 @@ def write_text_atomic(path: str | Path, text: str) -> None:
 
 
 def check_writable_dir(path: str | Path, source: str = "argument --out") -> Path:
-    """Fail early with a located problem if ``path`` cannot be created or written."""
+    """Fail early with a located problem if ``path`` cannot be created or written.
+
+    Nothing is left behind: the check creates and removes a temporary file in the nearest folder
+    that exists (``os.access`` alone says yes to root everywhere, even on ``/proc``)."""
     path = Path(path)
     probe = path
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
         raise InputError(Problem(source, "", f"'{path}': '{probe}' exists and is not a folder"))
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(Problem(source, "", f"'{path}' is not writable"))
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        raise InputError(Problem(source, "", f"'{path}' is not writable: {exc.strerror or exc}")) from None
     return path

@@ -24,8 +24,7 @@ def build_controllers(loaded: LoadedScenario, names: Sequence[str], options: dic
     sc = loaded.scenario
     reference = sc.reference()
     makers = [factory(n) for n in names]
-    return [make(ControllerContext(sc.robot, sc.simulation.ts, reference, dict(options.get(n, {})),
-                                   source=f"options of controller '{n}'"))
+    return [make(ControllerContext.for_scenario(sc, reference, options.get(n, {}), source=f"options of controller '{n}'"))
             for make, n in zip(makers, names)]
 
 

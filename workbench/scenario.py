@@ -29,7 +29,7 @@ import math
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem, unknown_name
@@ -74,6 +74,10 @@ class MetricSettings(Definition):
     settling_band: float = Field(0.05, gt=0, description="position-error band for settling time [m]")
 
 
+#: Longest run, in samples (a 1e9 s duration would otherwise ask for terabytes).
+MAX_STEPS = 2_000_000
+
+
 class Scenario(Definition):
     """A validated scenario; ``source`` is the file it came from."""
 
@@ -87,6 +91,13 @@ class Scenario(Definition):
     limits: Limits = Limits()
     metrics: MetricSettings = MetricSettings()
     disturbance: Disturbance | None = None
+
+    @model_validator(mode="after")
+    def _length(self) -> "Scenario":
+        n = self.simulation.duration / self.simulation.ts
+        if n > MAX_STEPS:
+            raise ValueError(f"simulation: duration/ts = {n:.4g} samples, more than the {MAX_STEPS:,} a run may have")
+        return self
 
     @property
     def n_steps(self) -> int:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, NamedTuple, Union
@@ -45,6 +46,10 @@ class _Trajectory(Definition):
 
     def describe(self) -> str:
         return self.label
+
+    def rest_heading(self) -> float:
+        """Heading of the reference where it stands still with no acceleration [rad]."""
+        return 0.0
 
 
 class PaperEq30(_Trajectory):
@@ -97,6 +102,9 @@ class Circle(_Trajectory):
     start_angle: float = Field(0.0, description="polar angle of the start point [rad]")
     label: ClassVar[str] = "circle at constant speed"
 
+    def rest_heading(self) -> float:
+        return self.start_angle + math.pi / 2
+
     def derivatives(self, t: np.ndarray) -> Derivs:
         r, w = self.radius, self.speed / self.radius
         a = self.start_angle + w * t
@@ -113,6 +121,9 @@ class Line(_Trajectory):
     heading: float = Field(0.0, description="[rad]")
     speed: float = Field(0.2, ge=0, description="[m/s]")
     label: ClassVar[str] = "straight line at constant speed"
+
+    def rest_heading(self) -> float:
+        return self.heading
 
     def derivatives(self, t: np.ndarray) -> Derivs:
         c, s = math.cos(self.heading), math.sin(self.heading)
@@ -167,8 +178,13 @@ class CsvTrajectory(_Trajectory):
         from scipy.interpolate import make_smoothing_spline
 
         t = arr[:, 0] - arr[0, 0]
-        sx = make_smoothing_spline(t, arr[:, 1], lam=self.smoothing)
-        sy = make_smoothing_spline(t, arr[:, 2], lam=self.smoothing)
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)   # degenerate input: the ValueError below says it
+                sx = make_smoothing_spline(t, arr[:, 1], lam=self.smoothing)
+                sy = make_smoothing_spline(t, arr[:, 2], lam=self.smoothing)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            raise InputError(Problem(str(path), "", f"cannot fit a smoothing spline to these points: {exc}")) from None
         bound = self.model_copy()
         bound._data = (t[-1], sx, sy, (sx.derivative(1), sy.derivative(1)), (sx.derivative(2), sy.derivative(2)))
         return bound
@@ -232,9 +248,23 @@ class Reference:
         return RefPoint(*self._rows[k])  # type: ignore[attr-defined]
 
 
+def _wrap_half(a: np.ndarray) -> np.ndarray:
+    """Wrap angles to (−π/2, π/2]: the residual of a direction known modulo π."""
+    r = np.mod(a + np.pi / 2, np.pi)
+    return np.where(r <= 0.0, r + np.pi, r) - np.pi / 2
+
+
 def reference_signals(traj: _Trajectory, t: np.ndarray) -> tuple[np.ndarray, ...]:
-    """(x, y, θ_r, S_r, Ω_r) at times ``t`` by Eqs. 16–18 with the direction rule of the module doc."""
-    x, y, dx, dy, ddx, ddy = (np.asarray(a, dtype=float) for a in traj.derivatives(np.asarray(t, dtype=float)))
+    """(x, y, θ_r, S_r, Ω_r) at times ``t`` by Eqs. 16–18 with the direction rule of the module doc.
+
+    The continuous heading is built sample to sample from the turn rate: between samples k and
+    k+1 it turns by the trapezoid of Ω_r (Eq. 18) plus the residual, modulo π, of the tangent
+    direction. A residual near π (the tangent reversing) is a cusp and becomes the "+ iπ" of
+    Eq. 17 with a sign change of S_r; a genuine fast turn, even by more than π/2 per sample, is
+    carried by Ω_r and never mistaken for one.
+    """
+    t = np.asarray(t, dtype=float)
+    x, y, dx, dy, ddx, ddy = (np.asarray(a, dtype=float) for a in traj.derivatives(t))
     speed2 = dx * dx + dy * dy
     moving = speed2 >= traj.stop_speed ** 2
     ux, uy = np.where(moving, dx, ddx), np.where(moving, dy, ddy)
@@ -243,11 +273,13 @@ def reference_signals(traj: _Trajectory, t: np.ndarray) -> tuple[np.ndarray, ...
     if not defined.all():  # at rest with no acceleration: hold the last defined direction
         idx = np.where(defined, np.arange(len(phi)), 0)
         np.maximum.accumulate(idx, out=idx)
-        phi = np.where(defined[idx], phi[idx], 0.0)
-    theta = np.unwrap(2.0 * phi) / 2.0          # continuous modulo π: the "+ iπ" of Eq. 17
-    v = dx * np.cos(theta) + dy * np.sin(theta)  # signed S_r (Eq. 16)
+        phi = np.where(defined[idx], phi[idx], traj.rest_heading())
     with np.errstate(divide="ignore", invalid="ignore"):
         omega = np.where(moving, (dx * ddy - dy * ddx) / np.where(moving, speed2, 1.0), 0.0)
+    expected = 0.5 * (omega[1:] + omega[:-1]) * np.diff(t)      # turn carried by Ω_r
+    steps = expected + _wrap_half(np.diff(phi) - expected)      # plus the tangent's residual mod π
+    theta = phi[0] + np.concatenate(([0.0], np.cumsum(steps)))  # continuous: the "+ iπ" of Eq. 17
+    v = dx * np.cos(theta) + dy * np.sin(theta)                 # signed S_r (Eq. 16)
     if traj.direction == "forward":
         back = v < 0
         theta = theta + np.pi * back

@@ -32,6 +32,10 @@ class WorkbenchGroup(click.Group):
         except SimulationError as exc:
             click.echo(f"error: run failed: {exc}", err=True)
             ctx.exit(2)
+        except OSError as exc:  # a file or folder the user named could not be read or written
+            where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+            click.echo(f"error: {where}{exc.strerror or exc}", err=True)
+            ctx.exit(2)
         except KeyboardInterrupt:
             click.echo("interrupted; outputs already written are complete, nothing is half-written", err=True)
             ctx.exit(130)

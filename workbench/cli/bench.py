@@ -28,6 +28,12 @@ def bench(quick: bool, json_path: Path | None, only: tuple[str, ...]) -> None:
     for name in only:
         if name not in SUITES:
             raise InputError(Problem("argument --only", "", unknown_name("suite", name, SUITES)))
+    if json_path is not None:
+        from workbench.files import check_writable_dir
+
+        if json_path.is_dir():
+            raise InputError(Problem("argument --json", "", f"'{json_path}' is a folder; give a file name"))
+        check_writable_dir(json_path.parent, "argument --json")
     figures = run_suites(list(only) or None, quick)
     table = Table(title="workbench bench" + (" (quick)" if quick else ""))
     for col in ("figure", "value", "unit", "target", "met", "note"):

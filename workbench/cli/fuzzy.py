@@ -91,9 +91,10 @@ def eval_(rulebase: Path, values: tuple[str, ...], engine: str, as_json: bool, e
 @cli.command()
 @click.argument("src", metavar="IN", type=click.Path(path_type=Path))
 @click.argument("dst", metavar="OUT", type=click.Path(path_type=Path))
-def convert(src: Path, dst: Path) -> None:
+@click.option("--force", is_flag=True, help="Replace OUT if it exists.")
+def convert(src: Path, dst: Path, force: bool) -> None:
     """Convert a rule base between our TOML and MATLAB .fis (by file extension)."""
     from workbench.fuzzy.inspection import convert as run_convert
 
-    rb = run_convert(src, dst)
+    rb = run_convert(src, dst, force)
     click.echo(f"wrote {dst} ({rb.name}: {len(rb.inputs)} inputs, {len(rb.outputs)} outputs, {len(rb.rules)} rules)")

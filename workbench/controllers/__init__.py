@@ -43,14 +43,24 @@ class Controller(Protocol):
 
 @dataclass(frozen=True)
 class ControllerContext:
-    """What a controller factory gets: the robot, the sample time [s], the sampled reference and
-    the user's options for this controller (``--set``, ``--rulebase``, ``--mpc`` …)."""
+    """What a controller factory gets: the robot, the sample time [s], the sampled reference, the
+    user's options for this controller (``--set``, ``--rulebase``, ``--mpc`` …) and the wheel-centre
+    speeds (right, left) [m/s] the run starts with."""
 
     robot: RobotParams
     ts: float
     reference: Reference
     options: dict[str, Any] = field(default_factory=dict)
     source: str = "argument --set"
+    initial_wheel_speeds: tuple[float, float] = (0.0, 0.0)
+
+    @classmethod
+    def for_scenario(cls, scenario: Any, reference: Reference, options: dict[str, Any] | None = None,
+                     source: str = "argument --set") -> "ControllerContext":
+        """The context of a run of ``scenario`` (a :class:`~workbench.scenario.Scenario`): its robot,
+        sample time and initial wheel speeds."""
+        right, left = scenario.initial.wheel_speeds
+        return cls(scenario.robot, scenario.simulation.ts, reference, dict(options or {}), source, (right, left))
 
 
 Factory = Callable[[ControllerContext], Controller]

@@ -96,7 +96,7 @@ def make_mpc_qp(ctx: ControllerContext) -> "MPC":
     from workbench.mpc.qp import ConstrainedMPC
 
     settings, hashes = _settings(ctx)
-    return ConstrainedMPC(settings, ctx.reference, ctx.ts, ctx.robot, hashes)
+    return ConstrainedMPC(settings, ctx.reference, ctx.ts, ctx.robot, hashes, ctx.initial_wheel_speeds)
 
 
 def _settings(ctx: ControllerContext) -> tuple[MPCSettings, dict[str, str]]:

@@ -88,15 +88,23 @@ def evaluate_inputs(rb: RuleBase, values: Mapping[str, float], engine: str = "fa
     }
 
 
-def convert(src: Path, dst: Path) -> RuleBase:
-    """Convert between ``.toml`` and ``.fis`` by extension; validates fully before writing."""
-    from workbench.files import write_text_atomic
+def convert(src: Path, dst: Path, force: bool = False) -> RuleBase:
+    """Convert between ``.toml`` and ``.fis`` by extension; validates fully before writing.
+
+    OUT may not be IN (converting drops the file's comments), and an existing OUT is only
+    replaced with ``force``."""
+    from workbench.files import check_writable_dir, write_text_atomic
     from workbench.fuzzy.fis import dumps_fis
 
     kinds = {".toml", ".fis"}
     for p, arg in ((src, "IN"), (dst, "OUT")):
         if p.suffix.lower() not in kinds:
             raise InputError(Problem(f"argument {arg}", "", f"'{p}': expected a .toml or .fis file"))
+    if dst.resolve() == src.resolve():
+        raise InputError(Problem("argument OUT", "", f"'{dst}' is the input file; write the converted rule base elsewhere"))
+    if dst.exists() and not force:
+        raise InputError(Problem("argument OUT", "", f"'{dst}' exists; pass --force to replace it"))
+    check_writable_dir(dst.parent, "argument OUT")
     rb = load(src)
     write_text_atomic(dst, dumps_fis(rb) if dst.suffix.lower() == ".fis" else dumps(rb))
     return rb

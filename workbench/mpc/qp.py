@@ -80,9 +80,10 @@ class ConstrainedMPC(MPC):
     diagnostic_names: tuple[str, ...] = ("u1", "u2", "qp_status", "qp_iterations", "qp_fallback")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, robot: RobotParams,
-                 hashes: dict[str, str] | None = None):
+                 hashes: dict[str, str] | None = None, initial_wheel_speeds: tuple[float, float] = (0.0, 0.0)):
         super().__init__(settings, reference, ts, hashes)
         qs = settings.qp
+        self._start = tuple(qs.initial_wheel_speeds) if qs.initial_wheel_speeds is not None else tuple(initial_wheel_speeds)
         self.robot = robot
         self.params.update({"s_max": robot.s_max, "omega_max": robot.omega_max,
                             "max_wheel_acceleration": robot.max_wheel_acceleration, "axle_length": robot.axle_length})
@@ -102,7 +103,7 @@ class ConstrainedMPC(MPC):
     def reset(self) -> None:
         """Back to the initial wheel speeds; no warm start."""
         self.diagnostics = {}
-        self._prev = tuple(self.settings.qp.initial_wheel_speeds)
+        self._prev = self._start
         self._last: np.ndarray | None = None
 
     def _bounds(self, k: int, v0: float, w0: float) -> tuple[np.ndarray, np.ndarray]:

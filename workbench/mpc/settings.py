@@ -26,6 +26,7 @@ from typing import Any, Mapping
 import numpy as np
 from pydantic import Field, field_validator
 
+from workbench.trajectory import LOOKAHEAD
 from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import Definition, read_toml, sha256_file, validate
 from workbench.mpc.discrete import DISCRETISATIONS
@@ -83,14 +84,15 @@ class QPSettings(Definition):
     polish: bool = Field(default=False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
     warm_start: bool = Field(default=True, description="start each solve from the previous solution shifted by one sample")
     margin: float = Field(default=1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
-    initial_wheel_speeds: list[float] = Field(default=[0.0, 0.0], min_length=2, max_length=2,
-                                              description="wheel-centre speeds (right, left) [m/s] before the first step")
+    initial_wheel_speeds: list[float] | None = Field(default=None, min_length=2, max_length=2,
+                                                     description="wheel-centre speeds (right, left) [m/s] before the first step; "
+                                                                 "default: the scenario's initial.wheel_speeds")
 
 
 class MPCSettings(Definition):
     """Klančar–Škrjanc MPC settings; see the module docstring for each key."""
 
-    horizon: int = Field(default=4, ge=1, description="h, prediction horizon [samples]")
+    horizon: int = Field(default=4, ge=1, le=LOOKAHEAD, description="h, prediction horizon [samples], at most the reference look-ahead")
     q: Matrix = Field(default_factory=lambda: _diag([1.0, 40.0, 0.1]), description="Q, error weight (3×3, PSD)")
     r: Matrix = Field(default_factory=lambda: _diag([1e-3, 1e-3]), description="R, input weight (2×2, PD)")
     a_r: Matrix = Field(default_factory=lambda: _diag([0.65, 0.65, 0.65]), description="A_r, desired decay (3×3)")
@@ -217,7 +219,7 @@ def dumps(settings: MPCSettings) -> str:
     """
     import tomli_w
 
-    return tomli_w.dumps({"mpc": settings.model_dump()})
+    return tomli_w.dumps({"mpc": settings.model_dump(exclude_none=True)})   # TOML has no null: unset keys are left out
 
 
 def loads(text: str, source: str = "<string>") -> MPCSettings:

@@ -116,7 +116,7 @@ def build(r: PlannedRun, spec: "LoadedSpec | None" = None) -> Controller:
         sc = r.scenario.scenario
         where = f"{spec.path}: controllers '{r.label}'" if spec is not None else f"controller '{r.label}'"
         make = factory(r.spec.type, where)
-        r.controller = make(ControllerContext(sc.robot, sc.simulation.ts, sc.reference(), r.options, source=where))
+        r.controller = make(ControllerContext.for_scenario(sc, sc.reference(), r.options, source=where))
     return r.controller
 
 

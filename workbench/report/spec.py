@@ -117,6 +117,11 @@ class LoadedSpec:
         opts = dict(c.options)
         if c.rulebase is not None:
             opts["rulebase"] = str(self.resolve(c.rulebase))
+        elif c.type == "fuzzy" and "rulebase" not in opts:
+            # the controller's own default, resolved here so that its hash keys the run and --watch sees it
+            from workbench.controllers.fuzzy import default_rulebase
+
+            opts["rulebase"] = str(default_rulebase().resolve())
         if c.engine is not None:
             opts["engine"] = c.engine
         if c.settings is not None:
@@ -127,9 +132,10 @@ class LoadedSpec:
         """Every file the report reads: spec, scenarios, rule bases, settings."""
         files = [self.path, *self.scenarios]
         for c in self.controllers:
-            for rel in (c.rulebase, c.settings):
-                if rel is not None:
-                    files.append(self.resolve(rel))  # type: ignore[arg-type]
+            opts = self.options(c)
+            for key in ("rulebase", "settings"):
+                if isinstance(opts.get(key), str):
+                    files.append(Path(opts[key]))
         return list(dict.fromkeys(files))
 
 

@@ -284,7 +284,7 @@ def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], sourc
             continue
         opts = dict(options[c], **{k: str(materialise(v)) for k, v in files[c].items()})
         try:
-            factory(c)(ControllerContext(sc.robot, sc.simulation.ts, ref, opts, source=f"options of controller '{c}'"))
+            factory(c)(ControllerContext.for_scenario(sc, ref, opts, source=f"options of controller '{c}'"))
         except InputError as exc:
             out += _relocate(exc, source, where)
     return out

@@ -43,10 +43,10 @@ def build(task: Task) -> tuple[LoadedScenario, Controller, Reference]:
     ref = _cached("ref" + ref_key, sc.reference)
     options = dict(task.options, **{k: str(materialise(v)) for k, v in task.files.items()})
     ctl_key = sha256_text(json.dumps([task.controller, task.options, {k: sha256_text(v) for k, v in task.files.items()},
-                                      task.scenario["robot"], ref_key], sort_keys=True, default=str))
+                                      task.scenario["robot"], sc.initial.wheel_speeds, ref_key], sort_keys=True, default=str))
     make = factory(task.controller)
-    controller = _cached("ctl" + ctl_key, lambda: make(ControllerContext(
-        sc.robot, sc.simulation.ts, ref, options, source=f"options of controller '{task.controller}'")))
+    controller = _cached("ctl" + ctl_key, lambda: make(ControllerContext.for_scenario(
+        sc, ref, options, source=f"options of controller '{task.controller}'")))
     return loaded, controller, ref
 
 
