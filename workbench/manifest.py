@@ -30,7 +30,24 @@ def _library_versions() -> dict[str, str]:
     import workbench
 
     out["workbench"] = workbench.__version__
+    out["workbench_code"] = code_fingerprint()
     return out
+
+
+def code_fingerprint() -> str:
+    """First 12 hex digits of the SHA-256 of the package's own source files: report and sweep
+    caches key on it, so a changed workbench never reuses results of the old one."""
+    import hashlib
+    from pathlib import Path
+
+    import workbench
+
+    digest = hashlib.sha256()
+    root = Path(workbench.__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
 
 
 def platform_info() -> dict[str, str]:
