@@ -15,7 +15,7 @@ import tomllib
 import types
 import typing
 from pathlib import Path
-from typing import Any, Callable, Iterator, TypeVar
+from typing import Any, Callable, Iterable, Iterator, TypeVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
@@ -26,6 +26,25 @@ M = TypeVar("M", bound=BaseModel)
 #: Configuration shared by every definition model: immutable, no unknown keys, no type
 #: coercion (a string is not a number), no NaN or infinity.
 STRICT = ConfigDict(strict=True, extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def one_of(kind: str, valid: Iterable[str]) -> Callable[[str], str]:
+    """A validator for a name from a registry; unknown names list the valid ones. Use as
+    ``Annotated[str, AfterValidator(one_of("integrator", INTEGRATORS))]``.
+
+    Examples
+    --------
+    >>> one_of("integrator", ["arc", "rk4"])("rk5")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown integrator 'rk5' (did you mean 'rk4'?); valid: arc, rk4
+    """
+    def check(value: str) -> str:
+        if value not in valid:
+            raise ValueError(unknown_name(kind, value, valid))
+        return value
+
+    return check
 
 
 class Definition(BaseModel):

@@ -11,7 +11,6 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
-import numpy as np
 
 from workbench.files import write_atomic, write_text_atomic
 from workbench.metrics import UNITS

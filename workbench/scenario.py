@@ -25,15 +25,14 @@ Layout (every key has a documented default except ``trajectory.name``)::
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Annotated
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
 from workbench.disturbance import Disturbance
-from workbench.errors import InputError, Problem, unknown_name
-from workbench.files import Definition, load, sha256_file
+from workbench.errors import InputError, Problem
+from workbench.files import Definition, load, one_of, sha256_file
 from workbench.kinematics import INTEGRATORS
 from workbench.robot import RobotParams
 from workbench.trajectory import CsvTrajectory, Reference, TrajectoryDef, sample
@@ -44,14 +43,8 @@ class Simulation(Definition):
 
     ts: float = Field(0.1, gt=0, description="sample time Ts (the paper's S_s) [s]")
     duration: float = Field(30.0, gt=0, description="run length [s]")
-    integrator: str = Field("arc", description="arc (exact), euler or rk4")
-
-    @field_validator("integrator")
-    @classmethod
-    def _known(cls, v: str) -> str:
-        if v not in INTEGRATORS:
-            raise ValueError(unknown_name("integrator", v, INTEGRATORS))
-        return v
+    integrator: Annotated[str, AfterValidator(one_of("integrator", INTEGRATORS))] = Field(
+        "arc", description="arc (exact), euler or rk4")
 
 
 class Initial(Definition):

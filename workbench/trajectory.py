@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, NamedTuple, Union
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from workbench.errors import InputError, Problem
 from workbench.files import Definition

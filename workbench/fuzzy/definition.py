@@ -15,12 +15,12 @@ A rule base is immutable plain data (no scikit-fuzzy objects). Structure (see ``
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, field_validator, model_validator
 
-from workbench.errors import InputError, Problem, unknown_name
-from workbench.files import Definition, parse_toml, read_toml, validate
+from workbench.errors import InputError, Problem
+from workbench.files import Definition, one_of, parse_toml, read_toml, validate
 from workbench.fuzzy.membership import SHAPES, param_problem
 
 #: Controller signals a fuzzy input can read (see :mod:`workbench.tracking`).
@@ -31,15 +31,9 @@ Signal = Literal["range_error", "heading_error", "e1", "e2", "e3", "v_ref", "ome
 class Term(Definition):
     """One linguistic term: a membership shape and its parameters (:mod:`~workbench.fuzzy.membership`)."""
 
-    shape: str = Field(description="membership shape: " + ", ".join(SHAPES))
+    shape: Annotated[str, AfterValidator(one_of("membership shape", SHAPES))] = Field(
+        description="membership shape: " + ", ".join(SHAPES))
     params: list[float] = Field(description="shape parameters in scikit-fuzzy's order, universe units")
-
-    @field_validator("shape")
-    @classmethod
-    def _known_shape(cls, v: str) -> str:
-        if v not in SHAPES:
-            raise ValueError(unknown_name("membership shape", v, SHAPES))
-        return v
 
     @model_validator(mode="after")
     def _params_fit(self) -> "Term":

@@ -21,16 +21,16 @@ Matrices are stored as full nested lists (JSON-ready); :meth:`MPCSettings.matric
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Annotated, Any, Mapping
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import AfterValidator, Field, field_validator
 
-from workbench.trajectory import LOOKAHEAD
-from workbench.errors import InputError, Problem, unknown_name
-from workbench.files import Definition, read_toml, sha256_file, validate
+from workbench.errors import InputError, Problem
+from workbench.files import Definition, one_of, read_toml, sha256_file, validate
 from workbench.mpc.discrete import DISCRETISATIONS
 from workbench.mpc.feedforward import FEEDFORWARD
+from workbench.trajectory import LOOKAHEAD
 
 Matrix = list[list[float]]
 
@@ -96,9 +96,9 @@ class MPCSettings(Definition):
     q: Matrix = Field(default_factory=lambda: _diag([1.0, 40.0, 0.1]), description="Q, error weight (3×3, PSD)")
     r: Matrix = Field(default_factory=lambda: _diag([1e-3, 1e-3]), description="R, input weight (2×2, PD)")
     a_r: Matrix = Field(default_factory=lambda: _diag([0.65, 0.65, 0.65]), description="A_r, desired decay (3×3)")
-    feedforward: str = Field(default="klancar", description="klancar: [v_r cos e3, ω_r]; paper_eq19: [S_r, Ω_r cos e3]")
+    feedforward: Annotated[str, AfterValidator(one_of("feedforward", FEEDFORWARD))] = Field(default="klancar", description="klancar: [v_r cos e3, ω_r]; paper_eq19: [S_r, Ω_r cos e3]")
     frozen_a: bool = Field(default=False, description="hold A(k) over the horizon instead of A(k+i)")
-    discretisation: str = Field(default="euler", description="euler (Eq. 25), zoh or tustin")
+    discretisation: Annotated[str, AfterValidator(one_of("discretisation method", DISCRETISATIONS))] = Field(default="euler", description="euler (Eq. 25), zoh or tustin")
     qp: QPSettings = QPSettings()
 
     _as_matrix = field_validator("q", "r", "a_r", mode="before")(classmethod(lambda cls, v: as_matrix(v)))
@@ -130,20 +130,6 @@ class MPCSettings(Definition):
         rho = float(np.abs(np.linalg.eigvals(a)).max())
         if rho >= 1.0:
             raise ValueError(f"eigenvalues must lie inside the unit disc (desired error decay), spectral radius {rho:.6g}")
-        return v
-
-    @field_validator("feedforward")
-    @classmethod
-    def _ff(cls, v: str) -> str:
-        if v not in FEEDFORWARD:
-            raise ValueError(unknown_name("feedforward", v, FEEDFORWARD))
-        return v
-
-    @field_validator("discretisation")
-    @classmethod
-    def _method(cls, v: str) -> str:
-        if v not in DISCRETISATIONS:
-            raise ValueError(unknown_name("discretisation method", v, DISCRETISATIONS))
         return v
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
