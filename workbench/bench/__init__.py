@@ -53,12 +53,13 @@ def median_time(fn: Callable[[], Any], repeats: int, warmup: int = 1) -> float:
     return statistics.median(samples)
 
 
-def run_suites(names: list[str] | None = None, quick: bool = False) -> list[Figure]:
-    """Run the named suites (all available ones by default)."""
+def run_suites(names: list[str] | None = None, quick: bool = False,
+               progress: Callable[[str], None] | None = None) -> list[Figure]:
+    """Run the named suites (all available ones by default); ``progress`` hears each suite start."""
     figures: list[Figure] = []
-    for name, target in SUITES.items():
-        if names and name not in names:
-            continue
+    chosen = [n for n in SUITES if not names or n in names]
+    for i, name in enumerate(chosen, 1):
+        target = SUITES[name]
         module, func = target.split(":")
         try:
             mod = importlib.import_module(module)
@@ -66,5 +67,11 @@ def run_suites(names: list[str] | None = None, quick: bool = False) -> list[Figu
             if exc.name == module:
                 continue
             raise
-        figures.extend(getattr(mod, func)(quick))
+        t0 = time.perf_counter()
+        if progress:
+            progress(f"[{i}/{len(chosen)}] {name} ...")
+        found = getattr(mod, func)(quick)
+        figures.extend(found)
+        if progress:
+            progress(f"[{i}/{len(chosen)}] {name}: {len(found)} figure(s) in {time.perf_counter() - t0:.1f} s")
     return figures

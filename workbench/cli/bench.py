@@ -34,7 +34,7 @@ def bench(quick: bool, json_path: Path | None, only: tuple[str, ...]) -> None:
         if json_path.is_dir():
             raise InputError(Problem("argument --json", "", f"'{json_path}' is a folder; give a file name"))
         check_writable_dir(json_path.parent, "argument --json")
-    figures = run_suites(list(only) or None, quick)
+    figures = run_suites(list(only) or None, quick, progress=lambda m: click.echo(m, err=True))
     table = Table(title="workbench bench" + (" (quick)" if quick else ""))
     for col in ("figure", "value", "unit", "target", "met", "note"):
         table.add_column(col)
