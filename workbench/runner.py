@@ -22,7 +22,7 @@ from workbench.simulate import Result, simulate
 def build_controllers(loaded: LoadedScenario, names: Sequence[str], options: dict[str, dict[str, Any]]) -> list[Controller]:
     """Build every named controller for ``loaded`` (fails before any simulation runs)."""
     sc = loaded.scenario
-    reference = sc.reference()
+    reference = loaded.reference()
     makers = [factory(n) for n in names]
     return [make(ControllerContext.for_scenario(sc, reference, options.get(n, {}), source=f"options of controller '{n}'"))
             for make, n in zip(makers, names)]
@@ -36,7 +36,7 @@ def run_scenario(scenario: str | Path, controllers: Sequence[str], options: dict
     built = build_controllers(loaded, controllers, options)
     if out is not None:
         check_writable_dir(out)
-    reference = loaded.scenario.reference()
+    reference = loaded.reference()
     results = []
     for c in built:
         if progress:

@@ -109,10 +109,18 @@ class LoadedScenario:
         self.scenario = scenario
         self.path = path
         self.sha256 = sha256
+        self._reference: Reference | None = None
 
     @property
     def name(self) -> str:
         return self.scenario.name
+
+    def reference(self) -> Reference:
+        """The scenario's sampled reference, computed once and shared by every controller and
+        run of this scenario (a Reference is immutable)."""
+        if self._reference is None:
+            self._reference = self.scenario.reference()
+        return self._reference
 
 
 def load_scenario(path: str | Path) -> LoadedScenario:

@@ -82,7 +82,7 @@ def simulate(loaded: LoadedScenario, controller: Controller, reference: Referenc
     """Run ``controller`` on the scenario and return the recorded :class:`Result`."""
     sc = loaded.scenario
     ts, n, rb = sc.simulation.ts, sc.n_steps, sc.robot
-    ref = reference if reference is not None else sc.reference()
+    ref = reference if reference is not None else loaded.reference()
     advance = INTEGRATORS[sc.simulation.integrator]
     s_max, w_max, dmax, axle = rb.s_max, rb.omega_max, rb.max_wheel_acceleration * ts, rb.axle_length
     use_sat, use_acc = sc.limits.saturation, sc.limits.acceleration

@@ -212,5 +212,5 @@ def run_stability(scenario: Any, names: list[str], options: dict[str, dict[str, 
     loaded = load_scenario(scenario)
     sc = loaded.scenario
     built = build_controllers(loaded, names, options or {})
-    reference = sc.reference()
+    reference = loaded.reference()
     return loaded, [analyse(c, reference, sc.simulation.ts, sc.n_steps, method) for c in built]

@@ -94,7 +94,7 @@ def run_along(loaded: Any, names: list[str], options: dict[str, dict[str, Any]])
     from workbench.simulate import simulate
 
     sc = loaded.scenario
-    reference = sc.reference()
+    reference = loaded.reference()
     tables = []
     for ctl in build_controllers(loaded, names, options):
         c = simulate(loaded, ctl, reference).columns

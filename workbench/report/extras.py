@@ -74,7 +74,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
         def draw(r: Any = r, sc: Any = sc, name: str = name, csv: str = csv, png: str = png) -> list[str]:
             from workbench.stability import analyse, write_csv   # python-control: only when drawing
 
-            table = analyse(build(r, spec), sc.reference(), sc.simulation.ts, sc.n_steps)
+            table = analyse(build(r, spec), r.scenario.reference(), sc.simulation.ts, sc.n_steps)
             write_csv(table, folder / csv)
             stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}")
             return [csv, png]
@@ -89,7 +89,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
                 from workbench.stability_run import analyse_run
 
                 mine = steps[(steps["scenario"].astype(str) == r.scenario.name) & (steps["controller"].astype(str) == r.label)]
-                table = analyse_run(build(r, spec), sc.reference(), sc.simulation.ts, mine[["e1", "e2", "e3"]].to_numpy())
+                table = analyse_run(build(r, spec), r.scenario.reference(), sc.simulation.ts, mine[["e1", "e2", "e3"]].to_numpy())
                 write_csv(table, folder / csv)
                 stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}: linearised along its run")
                 return [csv, png]

@@ -116,7 +116,7 @@ def build(r: PlannedRun, spec: "LoadedSpec | None" = None) -> Controller:
         sc = r.scenario.scenario
         where = f"{spec.path}: controllers '{r.label}'" if spec is not None else f"controller '{r.label}'"
         make = factory(r.spec.type, where)
-        r.controller = make(ControllerContext.for_scenario(sc, sc.reference(), r.options, source=where))
+        r.controller = make(ControllerContext.for_scenario(sc, r.scenario.reference(), r.options, source=where))
     return r.controller
 
 
@@ -150,7 +150,7 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
             continue
         if progress:
             progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
-        res = simulate(r.scenario, build(r))
+        res = simulate(r.scenario, build(r), r.scenario.reference())
         res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type})
         r.result = res
         run_frames.append(runs_frame([res]))
