@@ -9,7 +9,7 @@ no rule of an output fires — reported with the interval.
 
 from __future__ import annotations
 
-from typing import Iterable
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -66,38 +66,32 @@ def _terms_of(var: Variable, where: str, res: int, source: str) -> Iterable[Prob
                                        "it is cut at the universe edge", "warning")
 
 
+def _clause_problem(name: str, term: str, own: Mapping[str, Any], other: Mapping[str, Any], kind: str, rule: str) -> str:
+    """What is wrong with one clause ``name is term`` whose variable should be one of ``own``
+    (inputs for an if clause, outputs for a then clause); ``""`` when nothing is."""
+    if name in other:
+        return f"'{name}' is an {'output' if kind == 'input' else 'input'}; {rule} ({', '.join(own)})"
+    if name not in own:
+        return f"unknown {kind} '{name}'{did_you_mean(name, own)}; {kind}s: {', '.join(own)}"
+    terms = own[name].terms
+    if term not in terms:
+        return f"unknown term '{term}' of {kind} '{name}'{did_you_mean(term, terms)}; terms: {', '.join(terms)}"
+    return ""
+
+
 def _rule_problems(rb: RuleBase, source: str) -> Iterable[Problem]:
     seen: dict[tuple[object, ...], int] = {}
     used = {o: set() for o in rb.outputs}  # type: dict[str, set[str]]
     for i, rule in enumerate(rb.rules):
         loc = f"rules[{i}]"
         for name, text in rule.if_.items():
-            if name in rb.outputs:
-                yield Problem(source, f"{loc}.if.{name}", f"'{name}' is an output; a rule's if clauses can only read inputs "
-                                                          f"({', '.join(rb.inputs)})")
-                continue
-            if name not in rb.inputs:
-                yield Problem(source, f"{loc}.if.{name}", f"unknown input '{name}'{did_you_mean(name, rb.inputs)}; "
-                                                          f"inputs: {', '.join(rb.inputs)}")
-                continue
-            _, term = parse_clause(text)
-            terms = rb.inputs[name].terms
-            if term not in terms:
-                yield Problem(source, f"{loc}.if.{name}", f"unknown term '{term}' of input '{name}'{did_you_mean(term, terms)}; "
-                                                          f"terms: {', '.join(terms)}")
+            message = _clause_problem(name, parse_clause(text)[1], rb.inputs, rb.outputs, "input", "a rule's if clauses can only read inputs")
+            if message:
+                yield Problem(source, f"{loc}.if.{name}", message)
         for name, term in rule.then.items():
-            if name in rb.inputs:
-                yield Problem(source, f"{loc}.then.{name}", f"'{name}' is an input; a rule can only conclude on outputs "
-                                                            f"({', '.join(rb.outputs)})")
-                continue
-            if name not in rb.outputs:
-                yield Problem(source, f"{loc}.then.{name}", f"unknown output '{name}'{did_you_mean(name, rb.outputs)}; "
-                                                            f"outputs: {', '.join(rb.outputs)}")
-                continue
-            terms = rb.outputs[name].terms
-            if term not in terms:
-                yield Problem(source, f"{loc}.then.{name}", f"unknown term '{term}' of output '{name}'{did_you_mean(term, terms)}; "
-                                                            f"terms: {', '.join(terms)}")
+            message = _clause_problem(name, term, rb.outputs, rb.inputs, "output", "a rule can only conclude on outputs")
+            if message:
+                yield Problem(source, f"{loc}.then.{name}", message)
                 continue
             used[name].add(term)
             key = (tuple(sorted((k, " ".join(v.split())) for k, v in rule.if_.items())), rule.join if len(rule.if_) > 1 else "", name)

@@ -75,6 +75,13 @@ def _symmetric(a: np.ndarray) -> None:
         raise ValueError("must be symmetric")
 
 
+def _lowest_eigenvalue(v: Any, n: int) -> tuple[float, np.ndarray]:
+    """Smallest eigenvalue of the symmetric n×n weight ``v`` (shape and symmetry checked), and the array."""
+    a = check_shape(v, n)
+    _symmetric(a)
+    return float(np.linalg.eigvalsh(a).min()), a
+
+
 class QPSettings(Definition):
     """OSQP settings of the constrained variant and its constraint margin."""
 
@@ -106,9 +113,7 @@ class MPCSettings(Definition):
     @field_validator("q")
     @classmethod
     def _q(cls, v: Matrix) -> Matrix:
-        a = check_shape(v, 3)
-        _symmetric(a)
-        low = float(np.linalg.eigvalsh(a).min())
+        low, a = _lowest_eigenvalue(v, 3)
         if low < -1e-12 * max(1.0, float(np.abs(a).max())):
             raise ValueError(f"must be positive semi-definite, smallest eigenvalue {low:.6g}")
         return v
@@ -116,9 +121,7 @@ class MPCSettings(Definition):
     @field_validator("r")
     @classmethod
     def _r(cls, v: Matrix) -> Matrix:
-        a = check_shape(v, 2)
-        _symmetric(a)
-        low = float(np.linalg.eigvalsh(a).min())
+        low, _ = _lowest_eigenvalue(v, 2)
         if low <= 0.0:
             raise ValueError(f"must be positive definite, smallest eigenvalue {low:.6g}")
         return v
