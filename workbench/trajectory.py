@@ -57,7 +57,10 @@ class PaperEq30(_Trajectory):
 
     With cos in y this is not a figure-eight: it is the parabola y = 1.6 − 1.4((x − 1.1)/0.7)²
     traced back and forth, with cusps near t = 7.5 s and 22.5 s (REFERENCE.md). Because
-    0.209 and 0.4189 are rounded, ẋ and ẏ vanish 16 ms apart near each cusp.
+    0.209 and 0.4189 are rounded, ẋ and ẏ do not vanish at the same instant: ẏ = 0 at
+    t = kπ/0.4189 and ẋ = 0 at t = (π/2 + kπ)/0.209, i.e. 7.4996 s and 7.5158 s (16 ms apart)
+    at the first cusp and 22.4989 s and 22.5473 s (48 ms apart) at the second; the gap grows
+    with t because 2·0.209 ≠ 0.4189.
     """
 
     name: Literal["paper_eq30"]
