@@ -84,7 +84,7 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     if progress:
         progress("tables and figures")
     art = Artifacts(folder, previous)
-    sections = document.sections(folder, spec, planned, runs_df, steps_df, art)
+    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress)
     md = document.markdown_report(spec, planned, sections)
     write_text_atomic(folder / "report.md", md)
     write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title))

@@ -31,7 +31,8 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
             if "control_surfaces" not in wanted:
                 data.curves, data.matrices = [], []
             data.firing = []
-            pngs = write_figures(data, folder / "figures", svg=True)
+            units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
+            pngs = write_figures(data, folder / "figures", svg=True, units=units)
             return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
 
         files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
@@ -43,70 +44,87 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     return out
 
 
-def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any) -> list[Section]:
-    """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario."""
+NOT_A_VERDICT = ("Frozen-time linearisation at zero error: NOT a stability verdict for this law. It is not differentiable at "
+                 "e = 0 at {rough} of {n} steps\n(its bearing atan2(e2, e1) jumps there), so these ρ and poles are "
+                 "finite-difference artefacts; see the along-the-run figure instead.")
+
+
+def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any,
+                       names: dict[str, str] | None = None) -> list[Section]:
+    """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario; for a
+    law without a linearisation at zero error (the fuzzy one), the closed loop linearised along
+    its own run first, and the frozen-time figure labelled, inside it, as no verdict."""
     import numpy as np
 
     from workbench.report.runs import build
     from workbench.report.stability_plots import read_table, stability_figure
 
+    names = names or {}
     lines = ["Frozen-time closed loop A(k) − B·K(k) of the linearised error model (Eq. 25) at every step along "
              "the reference: the MPC's own gain, and for the other controllers a numerical linearisation of their law. "
              "Spectral radius ≥ 1 marks a step where the frozen loop is not contracting; shaded spans are where "
-             "(A(k), B) loses controllability (v_r = ω_r = 0, e.g. at Eq. 30's cusps). A law that is not differentiable at "
-             "zero error has no linearisation there: the paper's fuzzy law takes the heading error atan2(e2, e1), which "
-             "jumps at e = 0, so its spectral radius at such steps is a finite-difference artefact, not a stability verdict."]
+             "(A(k), B) loses controllability (v_r = ω_r = 0, e.g. at Eq. 30's cusps). A spectral radius below 1 at "
+             "every step is indicative, not a proof, of stability of the time-varying loop."]
     rows = ["| scenario | controller | steps with ρ ≥ 1 | max ρ | steps not controllable | steps where the law is not differentiable |",
             "|---|---|---|---|---|---|"]
     seen: set[tuple[str, str]] = set()
-    run_rows = ["| scenario | controller | median ρ along its run | steps with ρ ≥ 1 |", "|:---|:---|---:|---:|"]
+    run_rows = ["| scenario | controller | median ρ along its run | max ρ along its run | steps with ρ ≥ 1 |",
+                "|:---|:---|---:|---:|---:|"]
+    figures: list[str] = []
     for r in planned:
-        if r.spec.type in ("fuzzy",) and r.options.get("engine") == "skfuzzy":
-            continue  # same law as the fast engine; analysed once
-        key = (r.scenario.name, r.spec.type + str(sorted(r.options.items())))
+        key = (r.scenario.name, r.spec.type + str(sorted((k, v) for k, v in r.options.items() if k != "engine")))
         if key in seen:
-            continue
+            continue   # the same law under another engine: analysed once
         seen.add(key)
         sc = r.scenario.scenario
+        shown = names.get(r.label, r.label)
         name = f"stability_{r.label}_{r.scenario.name}"
         csv, png = f"tables/{name}.csv", f"figures/{name}.png"
 
-        def draw(r: Any = r, sc: Any = sc, name: str = name, csv: str = csv, png: str = png) -> list[str]:
+        def draw(r: Any = r, sc: Any = sc, csv: str = csv, png: str = png, shown: str = shown) -> list[str]:
             from workbench.stability import analyse, write_csv   # python-control: only when drawing
 
             table = analyse(build(r, spec), r.scenario.reference(), sc.simulation.ts, sc.n_steps)
             write_csv(table, folder / csv)
-            stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}")
-            return [csv, png]
+            rough = int(np.sum(~table.columns["differentiable"]))
+            note = NOT_A_VERDICT.format(rough=rough, n=len(table.columns["step"])) if rough else ""
+            stability_figure(folder / csv, folder / png, f"{shown} on {r.scenario.name}: frozen-time closed loop at zero error",
+                             note=note)
+            return [csv, png, png[:-4] + ".svg"]
 
-        art.make(name, art.key("stability", r.key), draw)
-        if r.spec.type == "fuzzy":
+        art.make(name, art.key("stability", r.key, shown), draw)
+        c = read_table(folder / csv)
+        rough = int(np.sum(~np.asarray(c.get("differentiable", np.ones(1, bool)), dtype=bool)))
+        if rough:
             run_name = f"stability_run_{r.label}_{r.scenario.name}"
             run_csv, run_png = f"tables/{run_name}.csv", f"figures/{run_name}.png"
 
-            def draw_run(r: Any = r, sc: Any = sc, csv: str = run_csv, png: str = run_png) -> list[str]:
+            def draw_run(r: Any = r, sc: Any = sc, csv: str = run_csv, png: str = run_png, shown: str = shown) -> list[str]:
                 from workbench.stability import write_csv
                 from workbench.stability_run import analyse_run
 
                 mine = steps[(steps["scenario"].astype(str) == r.scenario.name) & (steps["controller"].astype(str) == r.label)]
                 table = analyse_run(build(r, spec), r.scenario.reference(), sc.simulation.ts, mine[["e1", "e2", "e3"]].to_numpy())
                 write_csv(table, folder / csv)
-                stability_figure(folder / csv, folder / png, f"{r.label} on {r.scenario.name}: linearised along its run")
-                return [csv, png]
+                stability_figure(folder / csv, folder / png, f"{shown} on {r.scenario.name}: closed loop linearised along its run")
+                return [csv, png, png[:-4] + ".svg"]
 
-            art.make(run_name, art.key("stability_run", r.key), draw_run)
+            art.make(run_name, art.key("stability_run", r.key, shown), draw_run)
             along = read_table(folder / run_csv)
-            lines.append(f"![{run_name}]({run_png})")
-            run_rows.append(f"| {r.scenario.name} | {r.label} | {float(np.median(along['spectral_radius'])):.3g} | "
-                            f"{int(np.sum(along['unstable']))} of {len(along['step'])} |")
-        c = read_table(folder / csv)
-        rows.append(f"| {r.scenario.name} | {r.label} | {int(np.sum(c['unstable']))} | {float(np.max(c['spectral_radius'])):.4g} | "
-                    f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} | "
-                    f"{int(np.sum(~np.asarray(c.get('differentiable', np.ones(1, bool)), dtype=bool)))} |")
-        lines.append(f"![{name}]({png})")
+            figures.append(f"![{run_name}]({run_png})")
+            run_rows.append(f"| {r.scenario.name} | {shown} | {float(np.median(along['spectral_radius'])):.3g} | "
+                            f"{float(np.max(along['spectral_radius'])):.3g} | {int(np.sum(along['unstable']))} of {len(along['step'])} |")
+            rows.append(f"| {r.scenario.name} | {shown} | not meaningful | not meaningful | "
+                        f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} | {rough} of {len(c['step'])} |")
+        else:
+            rows.append(f"| {r.scenario.name} | {shown} | {int(np.sum(c['unstable']))} | {float(np.max(c['spectral_radius'])):.4g} | "
+                        f"{int(np.sum(~np.asarray(c['controllable'], dtype=bool)))} | 0 |")
+        figures.append(f"![{name}]({png})")
     parts = [lines[0], "\n".join(rows)]
     if len(run_rows) > 2:
-        parts += ["Because the fuzzy law has no linearisation at zero error, it is also linearised at the errors of its "
-                  "own run: the Jacobian of the closed-loop error map e(k+1) = e + Ts·f(e, u(e)) at the recorded e(k) "
-                  "(equal to A(k) − B·K(k) at e = 0). Limits are left out, as above.", "\n".join(run_rows)]
-    return [("Stability along the reference", "\n\n".join([*parts, *lines[1:]]))]
+        parts += ["A law that is not differentiable at zero error has no linearisation there, so its frozen-time rows "
+                  "above say nothing (\"not meaningful\"; its figure says so in the figure itself). The paper's fuzzy law "
+                  "takes the bearing atan2(e2, e1), which jumps at e = 0. It is analysed along its own run instead: the "
+                  "Jacobian of the closed-loop error map e(k+1) = e + Ts·f(e, u(e)) at the recorded e(k) (equal to "
+                  "A(k) − B·K(k) at e = 0). Limits are left out, as above.", "\n".join(run_rows)]
+    return [("Stability along the reference", "\n\n".join([*parts, *figures]))]

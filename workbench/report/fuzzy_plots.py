@@ -13,38 +13,55 @@ from typing import Any
 import numpy as np
 
 
-def plot_memberships(ax: Any, x: np.ndarray, terms: dict[str, np.ndarray], name: str, unit: str = "") -> list[Any]:
-    """Every term's membership function over the sampled universe; returns the lines."""
+def plot_memberships(ax: Any, x: np.ndarray, terms: dict[str, np.ndarray], name: str, unit: str = "",
+                     window: tuple[float, float] | None = None) -> list[Any]:
+    """Every term's membership function over the sampled universe (or the x ``window`` of it);
+    returns the lines. Each term is named at its peak when the peak lies in view, once, at a
+    height staggered from its neighbours' so close peaks keep readable names."""
     lines = []
-    for tname, mf in terms.items():
-        (line,) = ax.plot(x, mf, label=tname)
+    lo, hi = window if window is not None else (float(x[0]), float(x[-1]))
+    shown: list[float] = []
+    for i, (tname, mf) in enumerate(terms.items()):
+        (line,) = ax.plot(x, mf, label=tname, lw=1.4, ls=("-", "--", "-.", ":")[i % 4])
         k = int(np.argmax(mf))
-        ax.annotate(tname, (x[k], min(1.0, mf[k]) + 0.03), ha="center", fontsize=8, color=line.get_color())
+        if lo <= x[k] <= hi:
+            crowded = any(abs(x[k] - p) < 0.08 * (hi - lo) for p in shown)
+            ax.annotate(tname, (x[k], min(1.0, mf[k]) + (0.12 if crowded else 0.03)), ha="center", fontsize=8,
+                        color=line.get_color(), annotation_clip=True)
+            shown.append(float(x[k]))
         lines.append(line)
-    ax.set_xlabel(f"{name} [{unit}]" if unit else name)
-    ax.set_ylabel("membership")
-    ax.set_ylim(-0.02, 1.15)
-    ax.set_title(f"membership functions of {name}")
+    ax.set_xlabel(f"{name} [{unit}]" if unit else f"{name} [-]")
+    ax.set_ylabel("membership μ [-]")
+    ax.set_ylim(-0.02, 1.22)
+    if window is not None:
+        ax.set_xlim(lo, hi)
     ax.grid(alpha=0.3)
     return lines
 
 
-def plot_curve(ax: Any, x: np.ndarray, y: np.ndarray, xname: str, yname: str, unit: str = "") -> list[Any]:
+def plot_curve(ax: Any, x: np.ndarray, y: np.ndarray, xname: str, yname: str, unit: str = "",
+               xunit: str = "") -> list[Any]:
     """A single-input control curve; returns the line."""
     lines = ax.plot(x, y, color="C0")
-    ax.set_xlabel(xname)
+    ax.set_xlabel(f"{xname} [{xunit}]" if xunit else f"{xname} [-]")
     ax.set_ylabel(f"{yname} [{unit}]" if unit else yname)
     ax.set_title(f"control curve of {yname}")
     ax.grid(alpha=0.3)
     return list(lines)
 
 
-def plot_surface(ax: Any, x: np.ndarray, y: np.ndarray, z: np.ndarray, xname: str, yname: str, zname: str) -> Any:
+def _with_unit(name: str, unit: str) -> str:
+    return f"{name} [{unit}]" if unit else f"{name} [-]"
+
+
+def plot_surface(ax: Any, x: np.ndarray, y: np.ndarray, z: np.ndarray, xname: str, yname: str, zname: str,
+                 units: dict[str, str] | None = None) -> Any:
     """A two-input control surface as filled contours (NaN where no rule fires); returns the contour set."""
+    units = units or {}
     cs = ax.contourf(x, y, z.T, levels=21, cmap="viridis")
-    ax.figure.colorbar(cs, ax=ax, label=zname)
-    ax.set_xlabel(xname)
-    ax.set_ylabel(yname)
+    ax.figure.colorbar(cs, ax=ax, label=_with_unit(zname, units.get(zname, "")))
+    ax.set_xlabel(_with_unit(xname, units.get(xname, "")))
+    ax.set_ylabel(_with_unit(yname, units.get(yname, "")))
     ax.set_title(f"control surface of {zname}")
     return cs
 
@@ -56,8 +73,8 @@ def plot_rule_matrix(ax: Any, row_terms: tuple[str, ...], col_terms: tuple[str, 
     ax.set_ylim(len(row_terms) - 0.5, -0.5)
     ax.set_xticks(range(len(col_terms)), col_terms)
     ax.set_yticks(range(len(row_terms)), row_terms)
-    ax.set_xlabel(cols)
-    ax.set_ylabel(rows)
+    ax.set_xlabel(f"{cols} [term]")
+    ax.set_ylabel(f"{rows} [term]")
     ax.set_title(f"rules for {output}")
     texts = []
     for (i, j), term in cells.items():
@@ -73,8 +90,8 @@ def plot_firing(ax: Any, x: np.ndarray, terms: dict[str, np.ndarray], grid: np.n
     artists.append(ax.fill_between(grid, agg, color="C1", alpha=0.5, label="aggregated set"))
     if np.isfinite(value):
         artists.append(ax.axvline(value, color="C3", label=f"crisp {value:.4g}"))
-    ax.set_xlabel(f"{output} [{unit}]" if unit else output)
-    ax.set_ylabel("membership")
+    ax.set_xlabel(f"{output} [{unit}]" if unit else f"{output} [-]")
+    ax.set_ylabel("membership μ [-]")
     ax.legend(fontsize=8)
     return artists
 
@@ -86,12 +103,13 @@ def plot_activations(ax: Any, rules: list[tuple[str, float]]) -> Any:
     ax.set_yticks(range(len(rules)), labels, fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(0, 1)
-    ax.set_xlabel("activation")
+    ax.set_xlabel("activation [-]")
     return bars
 
 
-def _crowded(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
-    """An x range to zoom into when most term peaks sit in a small part of the universe."""
+def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
+    """An x range to zoom into when all term peaks but the last sit in less than a quarter of
+    the universe (as the range error's Z, VN, N, M do inside 0-0.05 m of 0-1 m), else None."""
     peaks = sorted(float(x[int(np.argmax(mf))]) for mf in terms.values())
     if len(peaks) < 3:
         return None
@@ -102,39 +120,58 @@ def _crowded(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float]
     return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
 
 
-def write_figures(data: Any, out: Path, svg: bool = False) -> list[Path]:
+def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None) -> list[Path]:
     """Draw every figure of ``data`` (a FigureData) as PNG (and SVG) files in ``out``; returns the
-    PNG paths. Figures use fixed margins and no pyplot state (see :func:`figures.new_figure`)."""
+    PNG paths. ``units`` (variable name → unit) labels the axes of control curves and surfaces
+    (default: the units of ``data.variables``). Figures use fixed margins and no pyplot state
+    (see :func:`figures.new_figure`) and are saved through :func:`workbench.report.audit.save_figure`."""
+    from workbench.report.audit import save_figure
     from workbench.report.figures import new_figure
 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
+    units = dict(units) if units is not None else {v["name"]: v["unit"] for v in data.variables}
 
     def save(fig: Any, name: str) -> None:
         path = out / f"{data.name}_{name}.png"
-        fig.savefig(path, dpi=110)
-        if svg:
-            fig.savefig(path.with_suffix(".svg"))
+        save_figure(fig, path, svg=svg)
         paths.append(path)
 
     for v in data.variables:
-        fig = new_figure(7, 3.2, top=0.35)
-        plot_memberships(fig.subplots(), v["x"], v["terms"], v["name"], v["unit"])
+        window = crowded_window(v["x"], v["terms"])
+        if window is None:
+            fig = new_figure(7, 3.4, top=0.4)
+            ax = fig.subplots()
+            plot_memberships(ax, v["x"], v["terms"], v["name"], v["unit"])
+            ax.set_title(f"membership functions of {v['name']}", fontsize=10)
+        else:
+            fig = new_figure(10, 3.6, top=0.45)
+            full, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1], "wspace": 0.25})
+            plot_memberships(full, v["x"], v["terms"], v["name"], v["unit"], window=(window[1], float(v["x"][-1])))
+            full.set_xlim(float(v["x"][0]), float(v["x"][-1]))
+            full.axvspan(window[0], window[1], color="0.85", zorder=0, label="zoomed at right")
+            full.legend(fontsize=7, loc="center right", framealpha=0.9)
+            full.set_title("whole universe", fontsize=9)
+            plot_memberships(zoom, v["x"], v["terms"], v["name"], v["unit"], window=window)
+            zoom.set_title(f"zoom: {window[0]:.3g} to {window[1]:.3g} {v['unit']}".rstrip(), fontsize=9)
+            fig.suptitle(f"membership functions of {v['name']}", fontsize=10)
         save(fig, f"mf_{v['kind']}_{v['name']}")
     for c in data.curves:
         if len(c["inputs"]) == 1:
-            fig = new_figure(6, 3.2, top=0.35)
-            plot_curve(fig.subplots(), c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"])
+            fig = new_figure(6, 3.4, top=0.4)
+            plot_curve(fig.subplots(), c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"],
+                       units.get(c["inputs"][0], ""))
         else:
-            fig = new_figure(6, 4, top=0.35, right=0.1)
-            plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1], c["output"])
+            fig = new_figure(6.4, 4.2, top=0.4, right=0.2)
+            plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1],
+                         c["output"], {**units, c["output"]: c["unit"]})
         save(fig, f"curve_{c['output']}")
     for m in data.matrices:
-        fig = new_figure(6, 4.5, left=0.9, top=0.35)
+        fig = new_figure(6, 4.5, left=0.9, top=0.4)
         plot_rule_matrix(fig.subplots(), m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
         save(fig, f"rules_{m['output']}")
     for f in data.firing:
-        fig = new_figure(10, 3.6, left=1.6, top=0.35)
+        fig = new_figure(10, 3.6, left=1.6, top=0.4)
         a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 2], "wspace": 0.35})
         plot_activations(a1, f["rules"])
         at = ", ".join(f"{k} = {v:.4g}" for k, v in f["at"].items())

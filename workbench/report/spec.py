@@ -34,9 +34,10 @@ from pydantic import Field, model_validator
 from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import Definition, load
 from workbench.metrics import METRICS
+from workbench.report.verdict import VerdictSpec
 
-TABLES = ("paper_table4", "metrics", "timing")
-FIGURES = ("membership", "paths", "compute_time", "commands", "errors", "control_surfaces", "stability")
+TABLES = ("paper_table4", "metrics", "approach_tracking", "timing")
+FIGURES = ("membership", "paths", "compute_time", "commands", "errors", "control_surfaces", "stability", "start_poses")
 
 
 class ControllerSpec(Definition):
@@ -97,6 +98,7 @@ class ReportSpec(Definition):
     report: ReportSection
     controllers: list[ControllerSpec] = Field(min_length=1)
     paper: PaperNumbers = PaperNumbers()
+    verdict: VerdictSpec = VerdictSpec()
 
 
 class LoadedSpec:
@@ -167,6 +169,11 @@ def load_spec(path: str | Path) -> LoadedSpec:
         for label in getattr(spec.paper, key):
             if label not in labels:
                 problems.append(Problem(src, f"paper.{key}.{label}", unknown_name("controller label", label, labels)))
+    for key in ("controllers", "tuning"):
+        for i, label in enumerate(getattr(spec.verdict, key)):
+            if label not in labels:
+                problems.append(Problem(src, f"verdict.{key}.{label}" if key == "tuning" else f"verdict.controllers[{i}]",
+                                        unknown_name("controller label", label, labels)))
     if problems:
         raise InputError(problems)
     return loaded

@@ -86,26 +86,36 @@ def plot_poles(ax: Axes, table: Table) -> list[Any]:
     lim = min(max(1.1, float(np.max(np.abs(np.concatenate((re, im))))) * 1.05), 2.5)
     outside = int(np.sum(np.maximum(np.abs(re), np.abs(im)) > lim))
     if outside:
-        handles.append(ax.text(0.02, 0.02, f"{outside} pole(s) outside the view", transform=ax.transAxes, fontsize="small"))
+        handles.append(ax.text(0.02, 0.02, f"{outside} of {re.size} poles outside the view", transform=ax.transAxes,
+                               fontsize="small"))
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
-    ax.set_xlabel("Re z")
-    ax.set_ylabel("Im z")
+    ax.set_xlabel("Re z [-]")
+    ax.set_ylabel("Im z [-]")
     return handles
 
 
-def stability_figure(csv_path: str | Path, png_path: str | Path, title: str = "") -> Path:
-    """Draw the two panels from ``csv_path`` and save them as ``png_path``."""
+def stability_figure(csv_path: str | Path, png_path: str | Path, title: str = "", note: str = "",
+                     svg: bool = True) -> Path:
+    """Draw the two panels from ``csv_path`` and save them as ``png_path`` (and its ``.svg``).
+
+    ``note`` is printed inside the figure, under the title, in a red-edged box: what the figure
+    is not (e.g. "not a stability verdict" for a law without a linearisation at zero error), so
+    the figure cannot be read without it."""
     table = read_table(csv_path)
+    from workbench.report.audit import save_figure
     from workbench.report.figures import new_figure
 
-    fig = new_figure(11, 4.2, top=0.55 if title else 0.35)
+    top = 0.35 + (0.3 if title else 0.0) + (0.17 * (note.count("\n") + 1) + 0.1 if note else 0.0)
+    fig = new_figure(11, 4.2 + top - 0.35, top=top)
     ax_rho, ax_poles = fig.subplots(1, 2, width_ratios=[1.7, 1], gridspec_kw={"wspace": 0.25})
     plot_spectral_radius(ax_rho, table, None if "controllable" in table else "spectral radius ρ(∂F/∂e) along the run")
     plot_poles(ax_poles, table)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=10, y=1 - 0.12 / fig.get_figheight())
+    if note:
+        fig.text(0.5, 1 - (0.42 if title else 0.12) / fig.get_figheight(), note, ha="center", va="top", fontsize=8.5,
+                 color="darkred", bbox={"facecolor": "#fff4f4", "edgecolor": "darkred", "boxstyle": "round,pad=0.3"})
     png_path = Path(png_path)
-    png_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png_path, dpi=110)
+    save_figure(fig, png_path, svg=svg)
     return png_path
