@@ -1,8 +1,10 @@
-"""Parsing helpers shared by commands: ``--set NAME.KEY=VALUE`` controller options."""
+"""Parsing helpers shared by commands: ``--set NAME.KEY=VALUE`` controller options, and
+``--controller NAME...`` taking several names after one option."""
 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any, Callable, TypeVar
@@ -49,6 +51,50 @@ def parse_sets(items: tuple[str, ...], controllers: list[str]) -> dict[str, dict
     return out
 
 
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def expand_names(args: list[str], options: tuple[str, ...] = ("--controller", "-c")) -> list[str]:
+    """``--controller a b c`` → ``--controller a --controller b --controller c``: after one of
+    ``options``, every following argument that looks like a name (letters, digits, ``_``; not
+    an existing file or folder) is one more value. ``--`` ends it, as does anything else.
+
+    Examples
+    --------
+    >>> expand_names(["s.toml", "--controller", "mpc", "kanayama", "--out", "x"])
+    ['s.toml', '--controller', 'mpc', '--controller', 'kanayama', '--out', 'x']
+    >>> expand_names(["-c", "mpc", "scenarios/paper.toml"])
+    ['-c', 'mpc', 'scenarios/paper.toml']
+    """
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        a = args[i]
+        out.append(a)
+        i += 1
+        if a == "--":
+            out.extend(args[i:])
+            break
+        if a in options and i < len(args):
+            out.append(args[i])
+            i += 1
+            while i < len(args) and _NAME.match(args[i]) and not Path(args[i]).exists():
+                out += [a, args[i]]
+                i += 1
+    return out
+
+
+def names_command() -> type:
+    """A click command class whose ``--controller`` takes several names (see :func:`expand_names`)."""
+    import click
+
+    class NamesCommand(click.Command):
+        def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+            return super().parse_args(ctx, expand_names(list(args)))
+
+    return NamesCommand
+
+
 def controller_options(default: str) -> Callable[[F], F]:
     """Click options shared by the commands that build controllers: ``--controller`` (repeatable),
     ``--set``, ``--rulebase``, ``--engine`` and ``--mpc``."""
@@ -56,8 +102,9 @@ def controller_options(default: str) -> Callable[[F], F]:
 
     def decorate(f: F) -> F:
         for option in reversed([
-            click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
-                         help=f"Controller (repeatable): kanayama, samson, fuzzy, mpc, mpc_qp. Default: {default}."),
+            click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME...",
+                         help=f"Controllers: kanayama, samson, fuzzy, mpc, mpc_qp; several after one option "
+                              f"(--controller mpc kanayama) or the option repeated. Default: {default}."),
             click.option("--set", "sets", multiple=True, metavar="CONTROLLER.KEY=VALUE",
                          help="Controller option, e.g. kanayama.kx=2 (repeatable)."),
             click.option("--rulebase", type=click.Path(path_type=Path), default=None,

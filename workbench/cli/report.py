@@ -14,7 +14,7 @@ DEFAULT_SPEC = Path("reports") / "paper.toml"
 @cli.command()
 @click.argument("spec", required=False, type=click.Path(path_type=Path))
 @click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
-              help="Output folder (default: reports/<spec name>/ beside the spec).")
+              help="Output folder (default: reports/<spec name>/ under the current folder).")
 @click.option("--watch", is_flag=True, help="Rebuild whenever a rule base, scenario, settings or the spec is saved.")
 def report(spec: Path | None, out: Path | None, watch: bool) -> None:
     """Build a comparison report (default: reports/paper.toml, the paper's section 6)."""
@@ -22,11 +22,13 @@ def report(spec: Path | None, out: Path | None, watch: bool) -> None:
     from workbench.report.build import build_report
     from workbench.report.spec import load_spec
 
-    spec = spec or _default_spec()
+    if spec is None:
+        spec = _default_spec()
+        click.echo(f"no SPEC given: building {spec}", err=True)
 
     def once() -> None:
         outcome = build_report(spec, out, progress=lambda m: click.echo(m, err=True))
-        click.echo(f"report: {outcome.out / 'report.html'} ({len(outcome.computed)} run(s) computed, "
+        click.echo(f"report: {(outcome.out / 'report.html').resolve()} ({len(outcome.computed)} run(s) computed, "
                    f"{len(outcome.reused)} reused, {outcome.seconds:.1f} s)")
 
     once()
@@ -48,8 +50,13 @@ def report(spec: Path | None, out: Path | None, watch: bool) -> None:
 
 
 def _default_spec() -> Path:
+    """``reports/paper.toml`` of the current folder, else the one shipped beside the package."""
     if DEFAULT_SPEC.is_file():
         return DEFAULT_SPEC
-    import workbench
+    from workbench.errors import InputError, Problem
+    from workbench.outputs import package_dir
 
-    return Path(workbench.__file__).resolve().parents[1] / DEFAULT_SPEC
+    shipped = package_dir().parent / DEFAULT_SPEC
+    if not shipped.is_file():
+        raise InputError(Problem("argument SPEC", "", f"no SPEC given and neither ./{DEFAULT_SPEC} nor {shipped} exists"))
+    return shipped

@@ -7,23 +7,24 @@ from pathlib import Path
 import click
 
 from workbench.cli import cli
-from workbench.cli.options import controller_options, gather_options
+from workbench.cli.options import controller_options, gather_options, names_command
 
 DEFAULT_CONTROLLER = "kanayama"
 
 
-@cli.command()
+@cli.command(cls=names_command())
 @click.argument("scenario", type=click.Path(path_type=Path))
 @controller_options(DEFAULT_CONTROLLER)
 @click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
-              help="Output folder for steps.csv, runs.csv and manifest.json (default: runs/<scenario>).")
+              help="Output folder for steps.csv, runs.csv and manifest.json (default: runs/<scenario>/ under the current folder).")
 def run(scenario: Path, controllers: tuple[str, ...], out: Path | None, sets: tuple[str, ...],
         rulebase: Path | None, engine: str | None, mpc_settings: Path | None) -> None:
     """Simulate controllers on a SCENARIO file and write tidy CSVs."""
+    from workbench.outputs import checked_out
     from workbench.runner import run_scenario
 
     names, options = gather_options(controllers, DEFAULT_CONTROLLER, sets, rulebase, engine, mpc_settings)
-    out = out or Path("runs") / scenario.stem
+    out = checked_out("run", scenario.stem, out)
     results = run_scenario(scenario, names, options, out, progress=lambda m: click.echo(m, err=True))
     for r in results:
         m = r.metrics

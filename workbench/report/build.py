@@ -30,8 +30,10 @@ class ReportOutcome:
 
 
 def default_out(spec: LoadedSpec) -> Path:
-    """``reports/<spec name>/`` beside the spec file."""
-    return spec.path.parent / spec.name
+    """``reports/<spec name>/`` under the current working directory (:mod:`workbench.outputs`)."""
+    from workbench.outputs import default_out as default
+
+    return default("report", spec.name)
 
 
 def build_report(spec_path: str | Path, out: str | Path | None = None,
@@ -41,7 +43,9 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
 
     t0 = time.perf_counter()
     spec = load_spec(spec_path)
-    out = Path(out) if out is not None else default_out(spec)
+    from workbench.outputs import checked_out
+
+    out = checked_out("report", spec.name, out)
     check_writable_dir(out)
     the_plan = runs_mod.plan(spec, out)
     planned = the_plan.runs
