@@ -159,17 +159,21 @@ def test_a_run_failing_midway_keeps_the_previous_report(spec, built, tmp_path, m
 
 def test_example_script_reproduces_the_report_table(built, tmp_path):
     out = _previous(built, tmp_path)
-    res = subprocess.run([sys.executable, str(ROOT / "examples" / "analyse_report.py"), str(out)],
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / "analyse_report.py"), str(out), "--out", str(tmp_path / "ex")],
                          capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert res.returncode == 0, res.stderr
     runs = pd.read_csv(out / "runs.csv")
     value = runs[(runs.scenario == "line") & (runs.controller == "samson")]["total_error"].item()
     assert f"{value:.4g}" in res.stdout
-    assert (out / "examples_position_error.png").stat().st_size > 10_000
+    assert (tmp_path / "ex" / "position_error.png").stat().st_size > 10_000   # its own folder, not the report's
 
 
 def test_html_report_renders_in_headless_chromium(built, tmp_path):
+    import os
+
     chromium = shutil.which("chromium")
+    if chromium is None and os.environ.get("CI"):
+        pytest.fail("CI must run the browser test: chromium is missing (.ci/run installs it)")
     playwright = pytest.importorskip("playwright.sync_api")
     if chromium is None:
         pytest.skip("chromium not installed")

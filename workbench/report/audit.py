@@ -3,8 +3,8 @@ with real text), after a layout audit of the drawn figure.
 
 The audit looks at what a reader sees, in display pixels of the drawn figure:
 
-- **axes**: each visible axes' x and y labels and whether it shows any data (an empty axes is a
-  problem);
+- **axes**: each visible axes' x and y labels, title, legend entries and whether it shows any
+  data (an empty axes is a problem), and the figure-level texts (suptitle, notes);
 - **overlaps**: any two visible, non-empty texts (titles, axis labels, tick labels, legends,
   annotations, figure texts) whose boxes intersect;
 - **outside**: a text or legend that is not wholly inside the figure (it would be cut off).
@@ -73,8 +73,10 @@ def audit(fig: Any, renderer: Any) -> dict[str, Any]:
         if not ax.get_visible():
             continue
         colorbar = getattr(ax, "_colorbar", None) is not None
+        legend = ax.get_legend()
         axes.append({"xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(), "title": ax.get_title(),
-                     "colorbar": colorbar, "has_data": colorbar or _has_data(ax)})
+                     "colorbar": colorbar, "has_data": colorbar or _has_data(ax),
+                     "legend": [t.get_text() for t in legend.get_texts()] if legend is not None else []})
     boxes = []
     for kind, t in _texts(fig):
         bb = t.get_window_extent(renderer)
@@ -101,7 +103,7 @@ def audit(fig: Any, renderer: Any) -> dict[str, Any]:
         if not a["has_data"]:
             problems.append(f"axes '{a['title'] or a['ylabel']}' shows no data")
     return {"width_px": int(round(width)), "height_px": int(round(height)), "dpi": fig.dpi, "axes": axes,
-            "problems": problems}
+            "texts": [t.get_text() for t in fig.texts if t.get_visible()], "problems": problems}
 
 
 def save_figure(fig: Any, png: Path, svg: bool = True) -> dict[str, Any]:

@@ -235,10 +235,12 @@ def _anchor(title: str) -> str:
 
 _CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
 line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}th,td{border:1px solid #ccc;
-padding:.3em .6em}th{background:#f3f3f3}
+padding:.3em .6em}th{background:#f3f3f3}td code{white-space:nowrap}
 img{max-width:100%;height:auto;display:block;margin:.5em 0;border:1px solid #eee}
+p,li{overflow-wrap:anywhere}
 p:has(> img){display:inline-block;width:49%;margin:0 .5% 0 0;vertical-align:top}code{background:#f5f5f5;padding:0 .2em}
-h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}"""
+h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
+@media (max-width:800px){body{margin:1em auto;padding:0 .6em}p:has(> img){display:block;width:100%;margin:0}}"""
 
 
 def html_report(md: str, folder: Path, title: str) -> str:

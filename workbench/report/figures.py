@@ -162,6 +162,7 @@ def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, ome
             ax.scatter(t[off & (c < 0)], -np.full(int((off & (c < 0)).sum()), top * 0.97), marker="v", s=18,
                        color="C0", zorder=4)
         ax.set_ylabel(f"{sym} [{unit}]")
+        ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=6.5, loc="upper right", ncol=2, framealpha=0.9)
     axes[1].set_xlabel("t [s]")
@@ -170,7 +171,7 @@ def plot_commands(axes: Sequence["Axes"], run: "pd.DataFrame", s_max: float, ome
 
 def figure_commands(run: "pd.DataFrame", label: str, scenario: str, s_max: float, omega_max: float) -> Figure:
     """v and ω of one controller against their limits (paper Figs. 14–15)."""
-    fig = new_figure(7.2, 5.4, left=0.8)
+    fig = new_figure(7.2, 5.6, left=0.8, hspace=0.22)
     axes = fig.subplots(2, 1, sharex=True)
     plot_commands(axes, run, s_max, omega_max)
     axes[0].set_title(f"{label} — {scenario}: commands", fontsize=10)
