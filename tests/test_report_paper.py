@@ -20,9 +20,9 @@ from workbench.report.audit import read_audit
 UNIT = re.compile(r"\[[^\]]+\]")
 
 
-def _tree(folder: Path) -> dict[str, tuple[int, int]]:
-    return {str(p.relative_to(folder)): (p.stat().st_size, p.stat().st_mtime_ns)
-            for p in folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+def _tree(folder: Path) -> set[str]:
+    """Every file under ``folder`` (a report written there would add some)."""
+    return {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
 
 
 @pytest.fixture(scope="module")

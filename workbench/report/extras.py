@@ -22,9 +22,8 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     paths = list(dict.fromkeys(r.options["rulebase"] for r in planned if r.spec.type == "fuzzy" and "rulebase" in r.options))
     out: list[Section] = []
     for path in paths:
-        rb = load(path)
-
-        def draw() -> list[str]:
+        def draw(path: str = path) -> list[str]:
+            rb = load(path)
             data = figure_data(rb)
             if "membership" not in wanted:
                 data.variables = []
@@ -36,7 +35,8 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
             return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
 
         files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
-        lines = [f"Rule base `{Path(path).name}` ({rb.name}): {rb.description.strip()}",
+        name, description = _title(path, load)
+        lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "
                  "comments in the rule-base file for the criteria that chose them)."]
         lines += [f"![{Path(f).stem}]({f})" for f in files if f.endswith(".png")]
@@ -47,6 +47,20 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
 NOT_A_VERDICT = ("Frozen-time linearisation at zero error: NOT a stability verdict for this law. It is not differentiable at "
                  "e = 0 at {rough} of {n} steps\n(its bearing atan2(e2, e1) jumps there), so these ρ and poles are "
                  "finite-difference artefacts; see the along-the-run figure instead.")
+
+
+def _title(path: str, load: Any) -> tuple[str, str]:
+    """Name and description of a rule base: read from the TOML text without building the rule
+    base (its checks cost more than a cached report rerun), else from the loaded file."""
+    if Path(path).suffix == ".toml":
+        from workbench.files import read_toml
+
+        raw = read_toml(path)
+        head = raw.get("rulebase", raw) if isinstance(raw.get("rulebase"), dict) else raw
+        if isinstance(head.get("name"), str):
+            return head["name"], str(head.get("description", "")).strip()
+    rb = load(path)
+    return rb.name, rb.description.strip()
 
 
 def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any,

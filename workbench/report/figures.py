@@ -45,7 +45,7 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str, arrow_every_s: float 
     x, y = run["x"].to_numpy(dtype=float), run["y"].to_numpy(dtype=float)
     pts = np.column_stack((x, y))
     segs = np.stack((pts[:-1], pts[1:]), axis=1)
-    lc = LineCollection(segs, cmap="viridis", lw=2.4, alpha=0.85, label=f"{label} (colour: t)", zorder=2)
+    lc = LineCollection(list(segs), cmap="viridis", lw=2.4, alpha=0.85, label=f"{label} (colour: t)", zorder=2)
     lc.set_array(0.5 * (t[:-1] + t[1:]))
     ax.add_collection(lc)
     h: list[Any] = [lc]

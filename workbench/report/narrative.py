@@ -31,7 +31,7 @@ def winners(runs: "pd.DataFrame", metrics: list[str], rel_tol: float = 1e-6,
     """For each scenario and metric, the controller(s) with the lowest value (ties within
     ``rel_tol`` are all listed, by display name)."""
     names = names or {}
-    out = []
+    out: list[dict[str, Any]] = []
     df = runs.copy()
     df["scenario"], df["controller"] = df["scenario"].astype(str), df["controller"].astype(str)
     for scenario, group in df.groupby("scenario", sort=False):
@@ -177,7 +177,7 @@ def summary(ctx: Context, paper: "PaperNumbers", pair: list[str], scenarios: lis
 
 def split_sentences(ctx: Context, table: "pd.DataFrame", pair: list[str], approach_s: float, scenarios: list[str]) -> list[str]:
     """Per scenario: how much of each total is the approach, and who is lower over the tracking part."""
-    out = []
+    out: list[str] = []
     if len(pair) < 2:
         return out
     a, b = pair
@@ -201,7 +201,7 @@ def start_sentences(ctx: Context, studies: Mapping[str, "pd.DataFrame"], pair: l
     """Per scenario of the start-pose study: at how many start poses each side is lower."""
     from workbench.report.verdict import by_distance, wins
 
-    out = []
+    out: list[str] = []
     if len(pair) < 2:
         return out
     a, b = pair
@@ -247,7 +247,7 @@ def reproduced_conditions(ctx: Context, paper: "PaperNumbers", pair: list[str], 
 
 def timing_sentences(ctx: Context, paper: "PaperNumbers", scenario: str) -> list[str]:
     """Per-step median compute time of every fuzzy run against the MPC run, with the paper's numbers."""
-    out = []
+    out: list[str] = []
     mpcs = [lbl for lbl, t in ctx.types.items() if t == "mpc" and not ctx.options.get(lbl)]
     fuzzies = [lbl for lbl, t in ctx.types.items() if t == "fuzzy"]
     if not mpcs or not fuzzies:
@@ -293,7 +293,7 @@ def tuning_sentence(ctx: Context, pair: list[str]) -> str:
 def variant_sentences(ctx: Context, scenarios: list[str]) -> list[str]:
     """Runs of the same controller type that differ only in options: each variant's total beside
     its base run's, per scenario (e.g. the MPC with the paper's Eq. 19 feedforward)."""
-    out = []
+    out: list[str] = []
     by_type: dict[str, list[str]] = {}
     for lbl, t in ctx.types.items():
         by_type.setdefault(t, []).append(lbl)
