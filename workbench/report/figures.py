@@ -41,7 +41,8 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str, arrow_every_s: float 
     Circle: robot start, square: robot end, triangle: reference start."""
     from matplotlib.collections import LineCollection
 
-    t = run["t"].to_numpy(dtype=float)
+    timed = "t" in run
+    t = run["t"].to_numpy(dtype=float) if timed else np.arange(len(run), dtype=float)
     x, y = run["x"].to_numpy(dtype=float), run["y"].to_numpy(dtype=float)
     pts = np.column_stack((x, y))
     segs = np.stack((pts[:-1], pts[1:]), axis=1)
@@ -50,7 +51,7 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str, arrow_every_s: float 
     ax.add_collection(lc)
     h: list[Any] = [lc]
     h += ax.plot(run["x_ref"], run["y_ref"], color="k", lw=0.9, ls=(0, (4, 3)), label="reference", zorder=4)
-    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    dt = float(t[1] - t[0]) if len(t) > 1 and timed else 0.1
     step = max(1, int(round(arrow_every_s / dt)))
     idx = np.arange(step // 2, len(t) - 1, step)
     dx, dy = x[idx + 1] - x[idx], y[idx + 1] - y[idx]
@@ -69,7 +70,7 @@ def plot_path(ax: "Axes", run: "pd.DataFrame", label: str, arrow_every_s: float 
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, alpha=0.3)
-    ax.figure.colorbar(lc, ax=ax, label="t [s]", fraction=0.05, pad=0.02)
+    ax.figure.colorbar(lc, ax=ax, label="t [s]" if timed else "sample k [-]", fraction=0.05, pad=0.02)
     return h
 
 
@@ -105,11 +106,13 @@ def figure_path(run: "pd.DataFrame", label: str, scenario: str) -> Figure:
 def plot_compute_time(ax: "Axes", steps: "pd.DataFrame", ts: float | None = None,
                       names: Mapping[str, str] | None = None) -> list[Any]:
     """Per-step controller compute time of every controller [s], log scale, with Ts marked."""
+    from workbench.report.labels import seconds
+
     h = []
     for i, name in enumerate(_controllers(steps)):
         run = steps[steps["controller"].astype(str) == name]
         h += ax.plot(run["t"], run["compute_time_s"], lw=0.9, ls=STYLES[i % len(STYLES)],
-                     label=f"{_name(names, name)} (median {run['compute_time_s'].median() * 1e6:.3g} µs)")
+                     label=f"{_name(names, name)} (median {seconds(float(run['compute_time_s'].median()))})")
     if ts is not None:
         h.append(ax.axhline(ts, color="k", ls=":", lw=1, label=f"Ts = {ts:g} s"))
     _log_axis(ax)

@@ -25,7 +25,7 @@ def path_png(columns: Mapping[str, Any], label: str, scenario: str) -> bytes:
 
     from workbench.report.figures import figure_path
 
-    run = pd.DataFrame({k: np.asarray(columns[k]) for k in ("x", "y", "x_ref", "y_ref")})
+    run = pd.DataFrame({k: np.asarray(columns[k]) for k in ("t", "x", "y", "x_ref", "y_ref") if k in columns})
     return png_bytes(figure_path(run, label, scenario))
 
 

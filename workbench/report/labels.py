@@ -121,3 +121,18 @@ def command(scenario: str | Path, ctype: str, options: Mapping[str, Any]) -> str
         else:
             args += ["--set", f"{ctype}.{key}={_toml_value(value)}"]
     return " ".join(shlex.quote(a) for a in args)
+
+
+def seconds(value: float) -> str:
+    """A duration in the unit that keeps three significant digits readable.
+
+    Examples
+    --------
+    >>> seconds(6.76e-6), seconds(2.41e-4), seconds(7.09e-3), seconds(1.5)
+    ('6.76 µs', '241 µs', '7.09 ms', '1.5 s')
+    """
+    if value < 1e-3:
+        return f"{value * 1e6:.3g} µs"
+    if value < 1.0:
+        return f"{value * 1e3:.3g} ms"
+    return f"{value:.3g} s"

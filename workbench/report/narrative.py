@@ -13,6 +13,8 @@ import ast
 import math
 from typing import TYPE_CHECKING, Any, Mapping
 
+from workbench.report.labels import seconds
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -130,21 +132,6 @@ class Context:
         row = self.rows.get((scenario, labels[0]))
         where = start or (start_of(row) if row is not None else "start pose unknown")
         return f" *Conditions:* scenario `{scenario}`, start {where}; {self.engines(labels)}; tuning — {self.tuned(labels)}."
-
-
-def seconds(value: float) -> str:
-    """A duration in the unit that keeps three significant digits readable.
-
-    Examples
-    --------
-    >>> seconds(6.76e-6), seconds(2.41e-4), seconds(7.09e-3), seconds(1.5)
-    ('6.76 µs', '241 µs', '7.09 ms', '1.5 s')
-    """
-    if value < 1e-3:
-        return f"{value * 1e6:.3g} µs"
-    if value < 1.0:
-        return f"{value * 1e3:.3g} ms"
-    return f"{value:.3g} s"
 
 
 def _lower(ctx: Context, scenario: str, a: str, b: str, metric: str = "total_error") -> str:
