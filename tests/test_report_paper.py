@@ -61,6 +61,15 @@ def _tables(md: str) -> list[list[dict[str, str]]]:
     return out
 
 
+def test_contents_links_resolve_and_cusps_lie_within_the_run(built):
+    html = (built / "report.html").read_text(encoding="utf-8")
+    ids = set(re.findall(r'id="([^"]+)"', html))
+    links = re.findall(r'href="#([^"]+)"', html)
+    assert len(links) >= 10 and [h for h in links if h not in ids] == []
+    cusps = re.search(r"cusps \(reference speed 0\) at t = ([\d., ]+) s", html).group(1)
+    assert [float(t) for t in cusps.split(",")] == pytest.approx([7.5, 22.5], abs=0.05)   # Eq. 30: 2π/0.4189 · (1/4, 3/4)
+
+
 def test_every_fuzzy_label_names_its_engine(built):
     md = (built / "report.md").read_text(encoding="utf-8")
     runs = pd.read_csv(built / "runs.csv")

@@ -28,13 +28,14 @@ def _pngs(files: list[str], alt: str) -> list[str]:
 
 
 def cusp_times(loaded: Any, below: float = 0.01) -> list[float]:
-    """Times [s] where the reference speed has a local minimum of |v_r| below ``below`` [m/s]
-    (Eq. 30's cusps; none on the figure-eight)."""
+    """Times [s] within the scenario's duration where the reference speed has a local minimum of
+    |v_r| below ``below`` [m/s] (Eq. 30's cusps; none on the figure-eight)."""
     import numpy as np
 
     ref = loaded.reference()
-    v = np.abs(np.asarray(ref.v, dtype=float))
-    t = np.asarray(ref.t, dtype=float)
+    n = loaded.scenario.n_steps
+    v = np.abs(np.asarray(ref.v, dtype=float))[:n]
+    t = np.asarray(ref.t, dtype=float)[:n]
     k = [i for i in range(1, len(v) - 1) if v[i] < below and v[i] <= v[i - 1] and v[i] <= v[i + 1]]
     return [float(t[i]) for i in k]
 
@@ -235,7 +236,7 @@ def _anchor(title: str) -> str:
 
 _CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
 line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}th,td{border:1px solid #ccc;
-padding:.3em .6em}th{background:#f3f3f3}td code{white-space:nowrap}
+padding:.3em .6em}th{background:#f3f3f3}td code{overflow-wrap:anywhere}
 img{max-width:100%;height:auto;display:block;margin:.5em 0;border:1px solid #eee}
 p,li{overflow-wrap:anywhere}
 p:has(> img){display:inline-block;width:49%;margin:0 .5% 0 0;vertical-align:top}code{background:#f5f5f5;padding:0 .2em}
@@ -256,6 +257,7 @@ def html_report(md: str, folder: Path, title: str) -> str:
         return f'src="data:image/png;base64,{data}"'
 
     body = re.sub(r'src="([^":]+\.png)"', embed, body)
-    body = re.sub(r"<h2>([^<]+)</h2>", lambda m: f'<h2 id="{_anchor(html.unescape(m.group(1)))}">{m.group(1)}</h2>', body)
+    body = re.sub(r"<h2>(.*?)</h2>",
+                  lambda m: f'<h2 id="{_anchor(html.unescape(re.sub(r"<[^>]+>", "", m.group(1))))}">{m.group(1)}</h2>', body)
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{_CSS}</style></head><body>\n{body}\n</body></html>\n")
