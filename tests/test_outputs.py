@@ -52,3 +52,31 @@ def test_several_controller_names_after_one_option_and_a_typo_named(tmp_path):
     res = run_cli("run", scenario, "--controller", "kanayama", "samsun", "--out", str(tmp_path / "o"), cwd=tmp_path)
     assert res.returncode == 2 and "unknown controller 'samsun' (did you mean 'samson'?)" in res.stderr
     assert not Path(tmp_path / "o").exists()
+
+
+BAD_VERDICT = [
+    ("approach_s = -1.0", r"verdict\.approach_s"),
+    ("distances = []", r"verdict\.distances"),
+    ("distances = [-0.5]", r"verdict\.distances"),
+    ("bearings_deg = [nan]", r"verdict\.bearings_deg"),
+    ('controllers = ["kanayama"]', r"verdict.*name two labels"),
+    ('controllers = ["kanayama", "kanayma"]', r"verdict\.controllers\[1\]: unknown controller label 'kanayma'"),
+    ('scenarios = ["papr"]', r"verdict\.scenarios\[0\]: unknown scenario 'papr' \(did you mean 'paper'\?\)"),
+    ("distances = [" + ", ".join(str(d / 10) for d in range(1, 60)) + "]", r"more than 400"),
+    ('[verdict.tuning]\nkanyama = "x"', r"verdict\.tuning\.kanyama: unknown controller label"),
+]
+
+
+@pytest.mark.parametrize("line, message", BAD_VERDICT)
+def test_a_bad_verdict_table_is_located_and_writes_nothing(tmp_path, line, message):
+    import re
+    import shutil
+
+    shutil.copy(ROOT / "scenarios" / "paper.toml", tmp_path / "paper.toml")
+    (tmp_path / "spec.toml").write_text('[report]\nscenarios = ["paper.toml"]\nfigures = ["errors"]\n'
+                                        '[[controllers]]\ntype = "kanayama"\n[[controllers]]\ntype = "samson"\n'
+                                        f"[verdict]\n{line}\n", encoding="utf-8")
+    res = run_cli("report", str(tmp_path / "spec.toml"), cwd=tmp_path)
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert re.search(message, res.stderr), res.stderr
+    assert not (tmp_path / "reports").exists()

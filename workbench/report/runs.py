@@ -86,6 +86,9 @@ def plan(spec: "LoadedSpec", out: Path) -> Plan:
     wanted = spec.spec.paper.scenario
     if wanted and wanted not in names:
         problems.append(Problem(str(spec.path), "paper.scenario", unknown_name("scenario", wanted, names)))
+    for i, name in enumerate(spec.spec.verdict.scenarios):
+        if name not in names:
+            problems.append(Problem(str(spec.path), f"verdict.scenarios[{i}]", unknown_name("scenario", name, names)))
     if problems:
         raise InputError(problems)
     old_runs, old_steps = previous_runs(out)

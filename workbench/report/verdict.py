@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping
+from typing import TYPE_CHECKING, Annotated, Any, Callable, Mapping
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from workbench.files import Definition
 
@@ -29,21 +29,40 @@ if TYPE_CHECKING:
     import pandas as pd
 
 
+#: Largest start-pose grid a spec may ask for (poses; each costs one run per compared controller).
+MAX_POSES = 400
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
 class VerdictSpec(Definition):
     """The ``[verdict]`` table of a report spec."""
 
-    approach_s: float = Field(5.0, gt=0, description="split time T_a [s]: approach t < T_a, tracking t ≥ T_a")
-    controllers: list[str] = Field(default_factory=list, description="two labels compared over start poses "
-                                   "(default: the first two of paper.table4)")
+    approach_s: float = Field(5.0, gt=0, allow_inf_nan=False,
+                              description="split time T_a [s]: approach t < T_a, tracking t ≥ T_a")
+    controllers: list[str] = Field(default_factory=list, max_length=2, description="two labels compared over start "
+                                   "poses (default: the first two of paper.table4)")
     scenarios: list[str] = Field(default_factory=list, description="scenario names of the start-pose study (default: all)")
-    distances: list[float] = Field(default_factory=lambda: [0.0, 0.25, 0.5, 1.0, 1.5, 2.0],
-                                   description="start distances from the reference start [m]")
-    bearings_deg: list[float] = Field(default_factory=lambda: [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0],
-                                      description="directions of the start from the reference start [deg]")
-    headings_deg: list[float] = Field(default_factory=lambda: [0.0],
-                                      description="start heading relative to the reference heading at t = 0 [deg]")
+    distances: list[Annotated[Finite, Field(ge=0, le=100)]] = Field(
+        default_factory=lambda: [0.0, 0.25, 0.5, 1.0, 1.5, 2.0], min_length=1,
+        description="start distances from the reference start [m]")
+    bearings_deg: list[Finite] = Field(default_factory=lambda: [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0],
+                                       min_length=1, description="directions of the start from the reference start [deg]")
+    headings_deg: list[Finite] = Field(default_factory=lambda: [0.0], min_length=1,
+                                       description="start heading relative to the reference heading at t = 0 [deg]")
     tuning: dict[str, str] = Field(default_factory=dict, description="label → how that controller was tuned "
                                    "(stated in every verdict sentence)")
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "VerdictSpec":
+        if len(self.controllers) == 1:
+            raise ValueError("controllers: name two labels to compare, or none for the first two of paper.table4")
+        if len(set(self.controllers)) < len(self.controllers):
+            raise ValueError("controllers: the two labels must differ")
+        n = len(poses(self))
+        if n > MAX_POSES:
+            raise ValueError(f"the start-pose grid has {n} poses, more than {MAX_POSES} (each is one run per controller)")
+        return self
 
 
 def poses(v: VerdictSpec) -> list[tuple[float, float, float]]:
