@@ -175,8 +175,11 @@ def figure(table: "pd.DataFrame", names: Mapping[str, str], scenario: str, appro
 
 def wins(table: "pd.DataFrame", a: str, b: str, column: str) -> "pd.DataFrame":
     """Per start pose, ``column`` of ``a`` and ``b`` and whether ``a`` is lower."""
-    wide = table.pivot_table(index=["distance_m", "bearing_deg", "heading_deg"], columns="controller", values=column)
-    out = wide[[a, b]].rename(columns={a: "a", b: "b"}).reset_index()
+    import pandas as pd
+
+    keys = ["distance_m", "bearing_deg", "heading_deg"]
+    side = {k: table[table["controller"] == label].set_index(keys)[column] for k, label in (("a", a), ("b", b))}
+    out = pd.DataFrame(side).dropna().reset_index()     # a cheap pivot: pandas' pivot_table costs ~0.1 s a call
     out["a_lower"] = out["a"] < out["b"]
     return out
 
