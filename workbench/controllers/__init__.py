@@ -71,6 +71,7 @@ CONTROLLERS: dict[str, str] = {
     "fuzzy": "workbench.controllers.fuzzy:make_fuzzy",
     "mpc": "workbench.controllers.mpc:make_mpc",
     "mpc_qp": "workbench.controllers.mpc:make_mpc_qp",
+    "lqr": "workbench.controllers.lqr:make_lqr",
 }
 
 
