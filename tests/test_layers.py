@@ -10,7 +10,7 @@ PKG = Path(__file__).resolve().parents[1] / "workbench"
 #: library → the package paths allowed to import it at any level.
 ALLOWED = {
     "skfuzzy": ("fuzzy/",),
-    "control": ("mpc/", "stability.py", "stability_run.py", "bench/mpc.py"),
+    "control": ("mpc/", "stability.py", "stability_run.py", "bench/mpc.py", "iosys.py"),
     "matplotlib": ("report/",),
     "click": ("cli/",),
     "osqp": ("mpc/",),

@@ -46,6 +46,7 @@ class Kanayama:
     """Kanayama (1990) tracking law; see the module docstring."""
 
     name = "kanayama"
+    stateless = True
     diagnostic_names: tuple[str, ...] = ()
 
     def __init__(self, gains: KanayamaGains):
@@ -71,6 +72,7 @@ class Samson:
     """Samson-type nonlinear tracking law with speed-scheduled gains; see the module docstring."""
 
     name = "samson"
+    stateless = True
     diagnostic_names: tuple[str, ...] = ("gain",)
 
     def __init__(self, gains: SamsonGains):

@@ -89,6 +89,19 @@ class FuzzyController:
         self._rule_no = {rb.label(i): i + 1 for i in range(len(rb.rules))}
         self.reset()
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        """What the law remembers between samples: each output's last value (policy ``hold``)."""
+        return tuple(f"held_{n}" for n, _, _, _ in self._outputs)
+
+    def memory(self) -> tuple[float, ...]:
+        """The held output values, in :attr:`memory_names` order."""
+        return tuple(self._held[n] for n, _, _, _ in self._outputs)
+
+    def set_memory(self, values: tuple[float, ...]) -> None:
+        """Restore the held output values (as :meth:`memory` returned them)."""
+        self._held = {n: float(v) for (n, _, _, _), v in zip(self._outputs, values)}
+
     def reset(self) -> None:
         """Forget the held outputs (they restart at each output's default, else 0)."""
         self._held = {n: (d if d is not None else 0.0) for n, _, _, d in self._outputs}

@@ -42,6 +42,7 @@ class LQR:
     """Frozen-time discrete LQR along the reference; see the module docstring."""
 
     name = "lqr"
+    stateless = True
     diagnostic_names: tuple[str, ...] = ("u1", "u2", "gain_held")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, hashes: dict[str, str] | None = None):

@@ -32,6 +32,7 @@ class MPC:
     """The paper's MPC (closed form, unconstrained); see the module docstring."""
 
     name = "mpc"
+    stateless = True
     diagnostic_names: tuple[str, ...] = ("u1", "u2")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, hashes: dict[str, str] | None = None):

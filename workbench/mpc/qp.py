@@ -77,6 +77,7 @@ class ConstrainedMPC(MPC):
     """MPC with |v| ≤ S_max, |ω| ≤ Ω_max and the wheel-acceleration limit inside an OSQP QP."""
 
     name = "mpc_qp"
+    stateless = False   # warm start and the wheel speeds it plans from are memory (no iosys block yet)
     diagnostic_names: tuple[str, ...] = ("u1", "u2", "qp_status", "qp_iterations", "qp_fallback")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, robot: RobotParams,
