@@ -42,7 +42,8 @@ def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, worke
         result = grade_class(exercise, list(submissions), out, workers=workers, scheduler=scheduler, progress=show,
                              figures=not no_figures, teacher=teacher)
     finally:
-        bar.stop()
+        if bar.live.is_started:
+            bar.stop()
     for g in sorted(result.graded, key=lambda g: (-g.score, g.submission.id)):
         s = g.submission
         note = "" if s.valid else f"  ({s.status}: {s.reason})"

@@ -33,11 +33,13 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from workbench.outputs import FolderLock
     from workbench.sweep.engine import run_sweep
     from workbench.sweep.spec import read_spec
 
     loaded = read_spec(spec)
     folder = out or Path("runs") / "sweeps" / loaded.spec.name
+    command = " ".join(["workbench", *sys.argv[1:]])
     if not report_only:
         console = Console(stderr=True)
         bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.fields[counts]}"),
@@ -55,14 +57,21 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
         try:
             summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
                                 controllers=list(controllers) or None, fmt=fmt, progress=show, retry_failed=retry_failed,
-                                command=" ".join(["workbench", *sys.argv[1:]]))
+                                command=command)
         finally:
-            bar.stop()
+            if bar.live.is_started:
+                bar.stop()
+        for note in summary.notes:
+            click.echo(note, err=True)
         click.echo(f"{summary.ok} ok, {summary.failed} failed, {summary.skipped} already done, "
                    f"{summary.tasks - summary.skipped - summary.ok - summary.failed} not run; {summary.wall_s:.1f} s "
                    f"on {summary.mode}; results in {summary.out}")
     if report or report_only:
         from workbench.sweep.report import write_report
 
-        for path in write_report(folder, loaded):
+        with FolderLock(folder, command) as lock:
+            if lock.note:
+                click.echo(lock.note, err=True)
+            written = write_report(folder, loaded)
+        for path in written:
             click.echo(f"wrote {path}")

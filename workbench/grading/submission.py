@@ -9,7 +9,6 @@ a file outside what was handed in. Every refusal has a status and a reason a stu
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,9 @@ from workbench.errors import InputError, Problem
 from workbench.exercise import Constraints, LoadedExercise
 from workbench.files import sha256_text
 from workbench.fuzzy.definition import RuleBase
+from workbench.outputs import slug
+
+__all__ = ["Submission", "collect", "read_submission", "constraint_problems", "slug"]
 
 #: File kinds a submission may be.
 SUFFIXES = (".toml", ".fis")
@@ -49,18 +51,6 @@ class Submission:
     def refuse(self, status: str, reason: str, problems: list[Problem] | None = None) -> "Submission":
         self.status, self.reason, self.problems, self.rulebase, self.text = status, reason, problems or [], None, ""
         return self
-
-
-def slug(text: str) -> str:
-    """A safe folder name for a submission id (no separators, no leading dot).
-
-    Examples
-    --------
-    >>> slug("class/alice smith.toml"), slug("../../etc")
-    ('class__alice_smith.toml', 'etc')
-    """
-    out = re.sub(r"[^A-Za-z0-9._-]+", "_", text.replace("/", "__").replace("\\", "__")).strip("._")
-    return out[:120] or "submission"
 
 
 def collect(paths: list[Path]) -> tuple[list[tuple[str, Path]], list[Problem]]:

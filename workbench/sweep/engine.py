@@ -3,27 +3,34 @@
 Modes: a local Dask cluster (default, one single-threaded worker process per core), an existing
 Dask scheduler (``scheduler="tcp://host:8786"``, for users who outgrow one machine; workers need
 the workbench installed, not a shared folder), or in-process (``workers=1``, for debugging).
-Order of work: validate the spec and plan every point → check the output folder → connect to or
-start the cluster → write ``sweep.json`` and skip the run ids already in ``runs.csv`` → run.
-A bad input or an unreachable scheduler therefore never writes anything.
+Order of work: validate the spec and every value in it, and count its runs (refused above
+:data:`~workbench.sweep.plan.MAX_RUNS`) → check the output folder (read only) → check that
+``--scheduler`` is a Dask scheduler → lock the output folder → start the local cluster → repair
+and resume the folder, write ``sweep.json`` → make the tasks one at a time, skipping run ids
+already done, and run them. A bad input, an unreachable or wrong scheduler, or a folder another
+process is writing therefore never changes anything. Tasks are made lazily (``--limit 1`` makes
+one), and at most a few chunks per worker are in flight at a time.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 from workbench.errors import InputError, Problem
+from workbench.outputs import FolderLock
 from workbench.sweep.plan import Task, plan
+from workbench.sweep.scheduler import connect
 from workbench.sweep.spec import read_spec
 from workbench.sweep.store import Store
-from workbench.sweep.worker import _row, run_chunk
+from workbench.sweep.worker import failed_row, run_chunk
 
 
 @dataclass
@@ -58,48 +65,62 @@ class Summary:
     wall_s: float
     workers: int
     mode: str
+    notes: list[str] = field(default_factory=list)
 
 
-def connect(address: str, timeout: float = 5.0) -> Any:
-    """A Dask client of the scheduler at ``address``; a located error within ``timeout`` [s] if none answers."""
-    from distributed import Client
-
-    try:
-        return Client(address, timeout=timeout)
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(Problem("argument --scheduler", "", f"no Dask scheduler answers at '{address}' within "
-                                 f"{timeout:g} s ({type(exc).__name__}: {exc})")) from None
-
-
-def chunks(tasks: list[Task], workers: int, largest: int = 25) -> list[list[Task]]:
-    """Split ``tasks`` into about four chunks per worker, at most ``largest`` tasks each.
+def chunk_size(tasks: int, workers: int, largest: int = 25) -> int:
+    """About four chunks per worker, at most ``largest`` tasks each.
 
     Examples
     --------
-    >>> [len(c) for c in chunks(list(range(10)), 2)]
-    [2, 2, 2, 2, 2]
+    >>> chunk_size(10, 2), chunk_size(10_000, 2), chunk_size(0, 4)
+    (2, 25, 1)
     """
-    size = max(1, min(largest, math.ceil(len(tasks) / max(1, workers * 4))))
-    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
+    return max(1, min(largest, math.ceil(tasks / max(1, workers * 4))))
 
 
-def _local(pending: list[Task], record: bool) -> Iterator[list[dict[str, Any]]]:
-    for chunk in chunks(pending, 1, largest=25):
+def _chunks(tasks: Iterable[Task], size: int) -> Iterator[list[Task]]:
+    it = iter(tasks)
+    while part := list(itertools.islice(it, size)):
+        yield part
+
+
+def _local(pending: Iterable[Task], record: bool, size: int) -> Iterator[list[dict[str, Any]]]:
+    for chunk in _chunks(pending, size):
         yield run_chunk(chunk, record)
 
 
-def _dask(client: Any, pending: list[Task], record: bool, workers: int) -> Iterator[list[dict[str, Any]]]:
+def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size: int) -> Iterator[list[dict[str, Any]]]:
+    """Run chunks of ``pending`` on the cluster, keeping about two per worker queued (tasks are made
+    as chunks are sent, never all at once). A chunk that cannot run (a worker died, the task did
+    not reach it) is recorded against each of its tasks, marked as the cluster's failure."""
     from distributed import as_completed
 
-    parts = chunks(pending, workers)
-    futures = client.map(run_chunk, parts, record_steps=record, pure=False)
-    owner = {f.key: part for f, part in zip(futures, parts)}
-    for fut in as_completed(futures):
+    parts = _chunks(pending, size)
+    owner: dict[str, list[Task]] = {}
+    done = as_completed()
+
+    def send() -> bool:
+        part = next(parts, None)
+        if part is None:
+            return False
+        fut = client.submit(run_chunk, part, record_steps=record, pure=False)
+        owner[fut.key] = part
+        done.add(fut)
+        return True
+
+    for _ in range(max(2, 2 * workers)):
+        if not send():
+            break
+    for fut in done:
+        part = owner.pop(fut.key)
         try:
-            yield fut.result()
+            outcomes = fut.result()
         except Exception as exc:  # a worker died or the chunk could not run: record every task of it
             error = f"{type(exc).__name__}: {exc}".replace("\n", " | ")
-            yield [{"row": _row(t, None, f"worker: {error}", 0.0), "steps": None} for t in owner[fut.key]]
+            outcomes = [{"row": failed_row(t, f"worker: {error}"), "steps": None, "cluster_failure": True} for t in part]
+        send()
+        yield outcomes
 
 
 def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
@@ -118,52 +139,101 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
     return cluster, Client(cluster)
 
 
+class _Execution:
+    """Where tasks run: an existing scheduler, a local cluster, or this process."""
+
+    def __init__(self, workers: int | None, scheduler: str | None, processes: bool, connect_timeout: float):
+        if workers is not None and workers < 1:
+            raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
+        self.workers, self.processes = workers or (os.cpu_count() or 1), processes
+        self.client: Any = None
+        self.cluster: Any = None
+        self.mode = "in-process"
+        if scheduler:
+            self.client = connect(scheduler, connect_timeout)
+            self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+            self.mode = f"scheduler {scheduler}"
+
+    def start(self, tasks: int) -> None:
+        """Start a local cluster unless a scheduler is used, one worker is asked for, or there is
+        at most one task."""
+        if self.client is None and self.workers > 1 and tasks > 1:
+            self.cluster, self.client = local_cluster(self.workers, self.processes)
+            self.mode = f"local cluster ({self.workers} {'processes' if self.processes else 'threads'})"
+
+    def run(self, pending: Iterable[Task], record: bool, tasks: int) -> Iterator[list[dict[str, Any]]]:
+        if self.client is None:
+            return _local(pending, record, chunk_size(tasks, 1))
+        return _dask(self.client, pending, record, self.workers, chunk_size(tasks, self.workers))
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
 def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, limit: int | None = None,
               controllers: list[str] | None = None, fmt: str = "csv", processes: bool = True,
               progress: Callable[[Progress], None] | None = None, command: str = "",
               connect_timeout: float = 5.0, retry_failed: bool = False) -> Summary:
     """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module docstring."""
+    if limit is not None and limit < 0:
+        raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))
     spec = read_spec(spec_path)
     the_plan = plan(spec, controllers)
     out = Path(out) if out is not None else Path("runs") / "sweeps" / spec.spec.name
-    if workers is not None and workers < 1:
-        raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
     store = Store(out, the_plan, fmt)
     store.guard(force)
-    client = cluster = None
-    n = workers or (os.cpu_count() or 1)
+    execution = _Execution(workers, scheduler, processes, connect_timeout)
     try:
-        if scheduler:
-            client = connect(scheduler, connect_timeout)
-            n, mode = max(1, len(client.scheduler_info().get("workers", {}))), f"scheduler {scheduler}"
-        elif n > 1:
-            cluster, client = local_cluster(n, processes)
-            mode = f"local cluster ({n} {'processes' if processes else 'threads'})"
-        else:
-            mode = "in-process"
-        done = store.open(force, command, retry_failed)
-        pending = [t for t in the_plan.tasks if t.run_id not in done]
-        skipped = len(the_plan.tasks) - len(pending)
-        if limit is not None:
-            pending = pending[:limit]
-        record = spec.spec.record_steps
-        state = Progress(0, 0, len(pending), skipped, 0.0)
-        t0 = time.perf_counter()
-        batches = _dask(client, pending, record, n) if client is not None else _local(pending, record)
-        for outcomes in batches:
-            store.append(outcomes)
-            failed = sum(o["row"]["status"] != "ok" for o in outcomes)
-            state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, state.total, skipped,
-                             time.perf_counter() - t0)
-            if progress:
-                progress(state)
-        return Summary(out, len(the_plan.tasks), skipped, state.ok, state.failed, time.perf_counter() - t0, n, mode)
+        with FolderLock(out, command) as lock:
+            store.guard(force)   # again, now that no one else can change the folder
+            done = store.open(force, command, retry_failed)
+            notes = ([lock.note] if lock.note else []) + store.notes
+            left = max(0, the_plan.count - len(done)) if limit is None else min(limit, max(0, the_plan.count - len(done)))
+            execution.start(left)
+            counter = _Pending(the_plan.iter_tasks(), done, limit)
+            state = Progress(0, 0, left, 0, 0.0)
+            t0 = time.perf_counter()
+            for outcomes in execution.run(counter, spec.spec.record_steps, left):
+                store.append(outcomes)
+                failed = sum(o["row"]["status"] != "ok" for o in outcomes)
+                total = counter.sent if counter.exhausted else max(left, counter.sent)
+                state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, total, counter.skipped,
+                                 time.perf_counter() - t0)
+                if progress:
+                    progress(state)
+            if counter.exhausted and limit is None:
+                store.write_manifest(command, counter.skipped + counter.sent)   # the exact count, now known
+            tasks = counter.skipped + counter.sent if counter.exhausted else the_plan.count
+            return Summary(out, tasks, counter.skipped, state.ok, state.failed, time.perf_counter() - t0,
+                           execution.workers, execution.mode, notes)
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        execution.close()
+
+
+class _Pending:
+    """The tasks still to run, made one at a time: counts those skipped (already done) and those
+    handed out, and stops after ``limit``."""
+
+    def __init__(self, tasks: Iterator[Task], done: set[str], limit: int | None):
+        self.tasks, self.done, self.limit = tasks, done, limit
+        self.skipped = self.sent = 0
+        self.exhausted = False
+
+    def __iter__(self) -> Iterator[Task]:
+        while self.limit is None or self.sent < self.limit:   # never makes a task past the limit
+            task = next(self.tasks, None)
+            if task is None:
+                self.exhausted = True
+                return
+            if task.run_id in self.done:
+                self.skipped += 1
+                continue
+            self.sent += 1
+            yield task
 
 
 def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str | None = None,
@@ -171,23 +241,16 @@ def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str |
               connect_timeout: float = 5.0) -> dict[str, dict[str, Any]]:
     """Run ``tasks`` on the sweep's execution layer (local cluster, ``scheduler`` or in-process for
     ``workers=1``) without a spec or an output folder; returns run id → outcome
-    (``{"row": ..., "steps": ...}``, failures recorded as for a sweep). Used by ``workbench grade``."""
-    if workers is not None and workers < 1:
-        raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
+    (``{"row": ..., "steps": ...}``, failures recorded as for a sweep; a chunk the cluster could
+    not run has ``"cluster_failure": True``). Used by ``workbench grade``."""
     pending = list({t.run_id: t for t in tasks}.values())
-    client = cluster = None
-    n = workers or (os.cpu_count() or 1)
+    execution = _Execution(workers, scheduler, processes, connect_timeout)
     try:
-        if scheduler:
-            client = connect(scheduler, connect_timeout)
-            n = max(1, len(client.scheduler_info().get("workers", {})))
-        elif n > 1 and len(pending) > 1:
-            cluster, client = local_cluster(n, processes)
+        execution.start(len(pending))
         done: dict[str, dict[str, Any]] = {}
         state = Progress(0, 0, len(pending), 0, 0.0)
         t0 = time.perf_counter()
-        batches = _dask(client, pending, record_steps, n) if client is not None else _local(pending, record_steps)
-        for outcomes in batches:
+        for outcomes in execution.run(pending, record_steps, len(pending)):
             done.update({o["row"]["run_id"]: o for o in outcomes})
             failed = sum(o["row"]["status"] != "ok" for o in outcomes)
             state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, state.total, 0,
@@ -196,7 +259,4 @@ def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str |
                 progress(state)
         return done
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        execution.close()

@@ -1,16 +1,23 @@
 """Files a controller reads (rule bases, MPC settings), carried as text so remote workers need
-no shared folder, and rule-base variants made by setting a value at a location."""
+no shared folder, and rule-base variants made by setting a value at a location.
+
+Controllers read a path, so a worker writes each text into a :class:`RunFiles` folder before it
+builds a controller: a folder private to this process (mode 0700, unpredictable name) made for
+this run or chunk and removed afterwards, even after a failure or Ctrl-C. Nothing on disk that
+this run did not write is ever read in place of a task's text (an earlier design kept a shared
+per-user cache named by hash and reused whatever it found there), and the hash each controller
+records of the file it read is checked against the task's text before the controller runs.
+"""
 
 from __future__ import annotations
 
 import copy
-import os
-import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
-from workbench.errors import InputError, Problem
-from workbench.files import parse_toml, sha256_text, write_text_atomic
+from workbench.errors import InputError, Problem, SimulationError
+from workbench.files import parse_toml, sha256_text
+from workbench.outputs import PrivateFolder
 from workbench.sweep import locations as loc
 
 #: controller → its options that name a file.
@@ -60,11 +67,31 @@ def rulebase_variant(text: str, edits: list[tuple[list[str | int], Any]], source
     return dumps(loads(tomli_w.dumps(data), "rulebase")), data
 
 
-def materialise(text: str, suffix: str = ".toml") -> Path:
-    """A file holding ``text`` (in a per-user cache folder, named by its hash) for controllers that
-    read a path."""
-    folder = Path(tempfile.gettempdir()) / f"workbench-sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"
-    path = folder / f"{sha256_text(text)[:20]}{suffix}"
-    if not path.exists():
-        write_text_atomic(path, text)
-    return path
+class RunFiles(PrivateFolder):
+    """The files of one run (or one worker's chunk) in a private folder; see the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._written: dict[str, Path] = {}
+
+    def file(self, text: str, suffix: str = ".toml") -> Path:
+        """A file holding ``text``, written by this object (the same text gives the same file)."""
+        name = f"{sha256_text(text)[:20]}{suffix}"
+        if name not in self._written:
+            self._written[name] = self.write(name, text.encode("utf-8"))
+        return self._written[name]
+
+    def options(self, options: Mapping[str, Any], files: Mapping[str, str]) -> dict[str, Any]:
+        """``options`` with each file option pointing at this run's copy of its text."""
+        return dict(options, **{k: str(self.file(v)) for k, v in files.items()})
+
+
+def check_read(controller: Any, files: Mapping[str, str], what: str) -> None:
+    """Raise :class:`~workbench.errors.SimulationError` unless every file ``controller`` recorded as
+    read (``params["<option>_sha256"]``) holds exactly the task's text for that option."""
+    params = getattr(controller, "params", {})
+    for key, text in files.items():
+        seen = params.get(f"{key}_sha256")
+        if seen is not None and seen != sha256_text(text):
+            raise SimulationError(f"{what}: the {key} file changed between writing and reading it "
+                                  f"(sha256 {str(seen)[:12]}, expected {sha256_text(text)[:12]}); not run")

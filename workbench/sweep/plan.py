@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
@@ -19,10 +20,12 @@ import workbench
 from workbench.controllers import ControllerContext, available, factory
 from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem, unknown_name
+from workbench.metrics import UNITS
+from workbench.results import RUN_ID_COLUMNS
 from workbench.files import sha256_text, validate
 from workbench.scenario import Scenario, load_scenario
 from workbench.sweep import locations as loc
-from workbench.sweep.files import base_files, materialise, rulebase_variant
+from workbench.sweep.files import RunFiles, base_files, rulebase_variant
 from workbench.sweep.spec import Axis, LoadedSpec
 from workbench.trajectory import CsvTrajectory, sample
 
@@ -41,17 +44,70 @@ class Task:
     values: dict[str, Any]
     scenario_path: str
     scenario_sha256: str
+    error: str = ""   # a point the spec makes invalid: recorded as a failed run with this reason
+
+
+#: The largest sweep accepted (runs, before identical runs are merged); docs/sweeps.md.
+MAX_RUNS = 100_000
+
+#: Metric columns every runs.csv of a sweep has, in order.
+METRIC_COLUMNS = tuple(UNITS)
+SCENARIO_COLUMNS = ("scenario_file", "scenario_sha256", "trajectory", "direction", "ts", "duration", "integrator",
+                    "x0", "y0", "theta0", "s_max", "omega_max", "beta_max")
+
+
+def fixed_columns(axis_columns: list[str]) -> list[str]:
+    """The runs.csv columns of a sweep with these axis columns, before ``params`` and the versions."""
+    return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *axis_columns, *METRIC_COLUMNS,
+                               *SCENARIO_COLUMNS, *Disturbance().meta()]))
+
+
+def _report_problems(spec: LoadedSpec, source: str) -> list[Problem]:
+    """What the ``[report]`` table names must exist, so a finished sweep never fails at its report."""
+    rep, axes = spec.spec.report, spec.spec.axes
+    columns = fixed_columns([a.column for a in axes])
+    grid = [a.column for a in axes if not a.is_random]
+    out = []
+    if rep.kind == "line" and not rep.x and not grid:
+        out.append(Problem(source, "report.x", "a line report needs a grid axis or an x column; this sweep has no grid "
+                                               "axis: set x, or kind = \"box\" (distributions) or \"none\""))
+    if rep.x and rep.x not in columns:
+        out.append(Problem(source, "report.x", unknown_name("runs.csv column", rep.x, columns)))
+    for i, m in enumerate(rep.metrics):
+        if m not in METRIC_COLUMNS:
+            out.append(Problem(source, f"report.metrics[{i}]", unknown_name("metric", m, METRIC_COLUMNS)))
+    for i, g in enumerate(rep.group):
+        if g not in columns:
+            out.append(Problem(source, f"report.group[{i}]", unknown_name("runs.csv column", g, columns)))
+    return out
 
 
 @dataclass
 class Plan:
-    """All tasks of a sweep, in order, with what the output folder records about them."""
+    """A checked sweep: what the output folder records about it, and its tasks made on demand.
+
+    ``count`` is the number of runs the spec asks for (an upper bound: runs that turn out
+    identical are made once); :meth:`iter_tasks` yields the tasks in order without building the
+    grid; :attr:`tasks` is the whole list (for small sweeps and tests)."""
 
     spec: LoadedSpec
-    tasks: list[Task]
     columns: list[str]
     key: str
-    controllers: list[str] = field(default_factory=list)
+    controllers: list[str]
+    count: int
+    expansion: Iterable[Task] = field(repr=False, default=())
+    _tasks: list[Task] | None = field(default=None, repr=False)
+
+    def iter_tasks(self) -> Iterator[Task]:
+        """Every task of the sweep in order, one at a time."""
+        return iter(self.expansion)
+
+    @property
+    def tasks(self) -> list[Task]:
+        """Every task of the sweep (built on first use and kept)."""
+        if self._tasks is None:
+            self._tasks = list(self.iter_tasks())
+        return self._tasks
 
 
 def _family(location: str) -> str:
@@ -144,15 +200,6 @@ def _applies(location: str, controller: str) -> bool:
     return not location.startswith("controllers.") or location.split(".")[1] == controller
 
 
-def _grid_values(axis: Axis) -> list[Any]:
-    if axis.values is not None:
-        return list(axis.values)
-    if axis.linspace is not None:
-        start, stop, count = axis.linspace
-        return [float(v) for v in np.linspace(start, stop, int(count))]
-    return []
-
-
 def _axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
     where = f"axes[{i}]"
     given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
@@ -165,6 +212,9 @@ def _axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
         count = axis.linspace[2]
         if count != int(count) or count < 1:
             return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
+        if count > MAX_RUNS:
+            return [Problem(source, f"{where}.linspace", f"count (third item) {count:g} is above the maximum of "
+                                                         f"{MAX_RUNS:,} runs per sweep (docs/sweeps.md)")]
     if axis.random is not None:
         out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
                for b in ("low", "high") if getattr(axis, b) is None]
@@ -194,8 +244,39 @@ def _column_value(value: Any) -> Any:
     return json.dumps(value) if isinstance(value, list) else value
 
 
+def count_runs(spec: LoadedSpec, controllers: list[str]) -> tuple[int, str]:
+    """Runs a spec asks for at most (before identical runs are merged), computed from the axis
+    lengths alone, and the product written out.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from workbench.sweep.spec import Axis, SweepSpec
+    >>> s = SweepSpec(scenario="s.toml", controllers=["mpc"], samples=2,
+    ...               axes=[Axis(location="a", linspace=[0.0, 1.0, 1000.0]), Axis(location="b", values=[1, 2])])
+    >>> count_runs(LoadedSpec(s, Path("x.toml"), ""), ["mpc", "fuzzy"])
+    (8000, '1000 × 2 grid points × 2 samples × 2 controllers')
+    """
+    sizes = [_axis_size(a) for a in spec.spec.axes if not a.is_random]
+    total = math.prod(sizes) * spec.spec.samples * len(controllers)
+    grid = " × ".join(str(n) for n in sizes) + " grid points × " if sizes else ""
+    return total, (f"{grid}{spec.spec.samples} sample{'s' * (spec.spec.samples != 1)} × {len(controllers)} "
+                   f"controller{'s' * (len(controllers) != 1)}")
+
+
+def _axis_size(axis: Axis) -> int:
+    if axis.values is not None:
+        return len(axis.values)
+    return int(axis.linspace[2]) if axis.linspace is not None else 1
+
+
 def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
-    """Check ``spec`` completely and expand it into tasks (raises one :class:`InputError`)."""
+    """Check ``spec`` completely and prepare its tasks (raises one :class:`InputError`).
+
+    The size of the sweep is computed from the spec before anything is built and refused above
+    :data:`MAX_RUNS`; every location, every fixed value and every axis value (alone) is checked by
+    building a scenario and the controllers it touches. The tasks themselves are made lazily by
+    :meth:`Plan.iter_tasks`, so ``--limit`` never materialises the whole grid."""
     s, source = spec.spec, str(spec.path)
     names = list(dict.fromkeys(controllers or s.controllers))
     problems: list[Problem] = []
@@ -208,6 +289,13 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
         problems.append(Problem(source, "scenario", f"file not found: {spec.scenario_path}"))
     for i, a in enumerate(s.axes):
         problems += _axis_problems(i, a, source)
+    problems += _report_problems(spec, source)
+    if not any(p.location.endswith(".linspace") for p in problems):
+        total, product = count_runs(spec, names)
+        if total > MAX_RUNS:
+            problems.append(Problem(source, "axes" if s.axes else "samples",
+                                    f"the sweep asks for {product} = {total:,} runs; at most {MAX_RUNS:,} runs per sweep "
+                                    "(docs/sweeps.md): split it into several sweeps or use fewer values"))
     if problems:
         raise InputError(problems)
     loaded = load_scenario(spec.scenario_path)
@@ -225,54 +313,79 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     if problems:
         raise InputError(problems)
     fixed = list(s.set.items())
-    grid = [(i, a) for i, a in enumerate(s.axes) if not a.is_random]
-    rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
-    # Each value alone: a wrong type or a refused option is located at its own item.
-    for key, value in s.set.items():
-        problems += _probe(app, [(key, value)], names, source, f'set."{key}"')
+    with RunFiles() as files:
+        # Each value alone: a wrong type or a refused option is located at its own item.
+        for key, value in s.set.items():
+            problems += _probe(app, [(key, value)], names, source, f'set."{key}"', files)
+        if problems:
+            raise InputError(list(dict.fromkeys(problems)))
+        for i, a in enumerate(s.axes):
+            probes = list(enumerate(_lazy_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
+            for j, value in probes:
+                where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
+                    (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
+                problems += _probe(app, fixed + [(a.location, value)], names, source, where, files)
+        problems += _probe(app, fixed, names, source, "set", files, every=True) if not problems else []
     if problems:
         raise InputError(list(dict.fromkeys(problems)))
-    for i, a in enumerate(s.axes):
-        probes = list(enumerate(_grid_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
-        for j, value in probes:
-            where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
-                (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
-            problems += _probe(app, fixed + [(a.location, value)], names, source, where)
-    problems += _probe(app, fixed, names, source, "set", every=True) if not problems else []
-    if problems:
-        raise InputError(list(dict.fromkeys(problems)))
-    tasks: list[Task] = []
-    cells = list(itertools.product(*[_grid_values(a) for _, a in grid]))
-    point = 0
-    for cell in cells:
-        for smp in range(s.samples):
-            axes_seq, dist_seq = np.random.SeedSequence([s.seed, smp]).spawn(2)
-            assign = fixed + [(a.location, v) for (_, a), v in zip(grid, cell)] + _draw(rand, np.random.default_rng(axes_seq))
-            try:
-                sc, options, files = app.apply(assign, int(dist_seq.generate_state(1)[0]))
-            except InputError as exc:
-                raise InputError(_relocate(exc, source, f"point {point} ({dict(assign)})")) from None
-            swept = list(zip(grid + rand, assign[len(fixed):]))
-            for c in names:
-                values = {a.column: _column_value(v) for (_, a), (_, v) in swept if _applies(a.location, c)}
-                rid = run_id(sc, c, options[c], files[c])
-                tasks.append(Task(rid, point, smp, c, sc, options[c], files[c], values, str(loaded.path), loaded.sha256))
-            point += 1
     what = s.model_dump(mode="json", exclude={"name", "description", "notes", "report"})  # presentation is not in the key
     key = sha256_text(json.dumps({"spec": what, "controllers": names, "scenario": loaded.sha256,
                                   "files": sha256_text(json.dumps(app.files, sort_keys=True))}, sort_keys=True))
-    unique: dict[str, Task] = {}
-    for t in tasks:  # a point that differs only in another controller's option is the same run
-        unique.setdefault(t.run_id, t)
-    tasks = list(unique.values())
-    return Plan(spec, tasks, [a.column for a in s.axes], key, names)
+    return Plan(spec, [a.column for a in s.axes], key, names, count_runs(spec, names)[0], _Expansion(app, loaded, names))
+
+
+class _Expansion:
+    """The grid × samples × controllers of a checked spec, expanded one task at a time."""
+
+    def __init__(self, app: _Applier, loaded: Any, names: list[str]):
+        self.app, self.loaded, self.names = app, loaded, names
+
+    def __iter__(self) -> Iterator[Task]:
+        app, s, source = self.app, self.app.spec.spec, self.app.source
+        fixed = list(s.set.items())
+        grid = [(i, a) for i, a in enumerate(s.axes) if not a.is_random]
+        rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
+        seen: set[str] = set()   # a point that differs only in another controller's option is the same run
+        point = 0
+        for cell in itertools.product(*[_lazy_values(a) for _, a in grid]):
+            for smp in range(s.samples):
+                axes_seq, dist_seq = np.random.SeedSequence([s.seed, smp]).spawn(2)
+                assign = fixed + [(a.location, v) for (_, a), v in zip(grid, cell)] + _draw(rand, np.random.default_rng(axes_seq))
+                swept = list(zip(grid + rand, assign[len(fixed):]))
+                try:
+                    sc, options, files = app.apply(assign, int(dist_seq.generate_state(1)[0]))
+                    error = ""
+                except InputError as exc:   # this combination of valid values is not: recorded, the rest go on
+                    sc, options, files = app.base, {c: {} for c in self.names}, {c: {} for c in self.names}
+                    error = "InputError: " + " | ".join(str(p) for p in _relocate(exc, source, f"point {point} ({dict(assign)})"))
+                for c in self.names:
+                    values = {a.column: _column_value(v) for (_, a), (_, v) in swept if _applies(a.location, c)}
+                    rid = run_id(sc, c, options[c], files[c]) if not error else \
+                        sha256_text(json.dumps(["invalid point", assign, c], sort_keys=True, default=str))[:16]
+                    if rid not in seen:
+                        seen.add(rid)
+                        yield Task(rid, point, smp, c, sc, options[c], files[c], values, str(self.loaded.path),
+                                   self.loaded.sha256, error)
+                point += 1
+
+
+def _lazy_values(axis: Axis) -> Iterator[Any]:
+    """The values of a grid axis, one at a time (a linspace is never built as a whole array)."""
+    if axis.values is not None:
+        yield from axis.values
+    elif axis.linspace is not None:
+        start, stop, count = axis.linspace
+        n = int(count)
+        step = (stop - start) / max(1, n - 1)
+        for k in range(n):   # numpy.linspace's arithmetic (k·step + start, the end point exact), one at a time
+            yield float(stop) if k == n - 1 and n > 1 else float(k * step + start)
 
 
 def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], source: str, where: str,
-           every: bool = False) -> list[Problem]:
+           files: RunFiles, every: bool = False) -> list[Problem]:
     """Problems of one assignment: the scenario must validate and every controller must build."""
     try:
-        sc_data, options, files = app.apply(assign, None)
+        sc_data, options, texts = app.apply(assign, None)
     except InputError as exc:
         return _relocate(exc, source, where)
     sc = Scenario.model_validate(sc_data)
@@ -282,7 +395,7 @@ def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], sourc
     for c in names:
         if not every and c not in touched:
             continue
-        opts = dict(options[c], **{k: str(materialise(v)) for k, v in files[c].items()})
+        opts = files.options(options[c], texts[c])
         try:
             factory(c)(ControllerContext.for_scenario(sc, ref, opts, source=f"options of controller '{c}'"))
         except InputError as exc:

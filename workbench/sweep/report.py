@@ -10,13 +10,17 @@ PNG figures into the folder.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 from workbench.errors import InputError, Problem
-from workbench.files import write_atomic, write_text_atomic
-from workbench.sweep.store import MANIFEST
+from workbench.files import validate, write_atomic, write_text_atomic
+from workbench.outputs import slug
+from workbench.sweep.spec import ReportSpec
+from workbench.sweep.store import MANIFEST, load_runs, read_manifest
+
+#: Keys of ``sweep.json`` the report reads, with their JSON types.
+_NEEDED = {"name": str, "spec": str, "spec_sha256": str, "seed": int, "tasks": int, "axes": list, "report": dict}
 
 
 def _markdown(df: Any, floatfmt: str = ".4g") -> str:
@@ -57,16 +61,29 @@ def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
     from workbench.report.sweep_plots import figure_boxes, figure_lines
 
     folder = Path(folder)
-    if not (folder / MANIFEST).exists() or not (folder / "runs.csv").exists():
-        raise InputError(Problem(str(folder), "", f"not a sweep folder (needs {MANIFEST} and runs.csv)"))
-    man = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    if not (folder / MANIFEST).is_file():
+        raise InputError(Problem(str(folder), "", f"not a sweep folder (no {MANIFEST}); run the sweep first"))
+    man = read_manifest(folder)
+    fmt = man.get("format", "csv")
+    results = folder / ("runs.csv" if fmt == "csv" else "runs")
+    if fmt not in ("csv", "parquet") or not results.exists():
+        raise InputError(Problem(str(folder), "", f"not a sweep folder ({MANIFEST} says format '{fmt}', "
+                                 f"but {results.name} is missing); run the sweep first"))
+    wrong = [k for k, kind in _NEEDED.items() if not isinstance(man.get(k), kind)]
+    if wrong:
+        raise InputError([Problem(str(folder / MANIFEST), k, f"missing or not a JSON {_NEEDED[k].__name__}; "
+                                  "run the sweep again (--force) to rewrite it") for k in wrong])
     if spec is not None:
         man.update(report=spec.spec.report.model_dump(mode="json"), description=spec.spec.description,
                    notes=spec.spec.notes, name=spec.spec.name)
-    rep = man["report"]
-    runs = pd.read_csv(folder / "runs.csv", dtype={"error": "string"})
+    rep = validate(ReportSpec, man["report"], f"{folder / MANIFEST}: report").model_dump(mode="json")
+    if not all(isinstance(a, dict) and isinstance(a.get("column"), str) for a in man["axes"]):
+        raise InputError(Problem(str(folder / MANIFEST), "axes", "each axis needs a 'column'; run the sweep again (--force)"))
+    runs = load_runs(folder, fmt)
+    if runs.empty:
+        runs = pd.DataFrame(columns=["run_id", "controller", "status", "error"])
     ok = runs[runs["status"] == "ok"]
-    grid = [a["column"] for a in man["axes"] if not a["random"]]
+    grid = [a["column"] for a in man["axes"] if not a.get("random")]
     group = [g for g in rep["group"] if g in runs.columns]
     metrics = [m for m in rep["metrics"] if m in runs.columns]
     title = rep["title"] or man["name"]
@@ -95,7 +112,7 @@ def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
     else:
         fig, table = None, _summary(runs, group, metrics)
     if fig is not None:
-        png = folder / f"{man['name']}.png"
+        png = folder / f"{slug(str(man['name']))}.png"
         write_atomic(png, lambda fh: fig.savefig(fh, format="png", dpi=120), mode="wb")
         written.append(png)
         lines += [f"![{title}]({png.name})", ""]

@@ -1,11 +1,20 @@
 """A sweep's output folder: ``sweep.json`` (what made it), ``runs.csv`` and ``steps.csv`` appended
-as results arrive, and resume by run id.
+as results arrive (or Parquet parts under ``runs/`` and ``steps/``), and resume by run id.
 
-Every append is one complete block of lines, flushed and synced; a sweep killed mid-write leaves
-at most a partial last line, which the next start cuts off. ``runs.csv`` has a fixed header known
-before the first run (ids, status, point, axes, metrics, scenario facts, disturbance, versions);
-what varies between controllers (gains, file hashes) goes into its ``params`` JSON column.
-``steps.csv`` has the :data:`~workbench.results.STEP_COLUMNS` (no per-controller diagnostics).
+Two phases, so that a refusal never changes the folder:
+
+- :meth:`Store.guard` only reads: the folder is writable, it holds this spec's results (or none),
+  ``sweep.json`` parses, ``runs.csv`` has this sweep's header. Every problem is one located line.
+- :meth:`Store.open` writes: it repairs what an interruption or an older version left (a partial
+  last line, rows of the same run twice, malformed rows, step blocks of runs without a
+  ``runs.csv`` row, incomplete step blocks), then writes ``sweep.json``.
+
+Every append is one complete block of lines, flushed and synced, by the one process that holds
+the folder's lock (:class:`workbench.outputs.FolderLock`); Parquet parts are written to a
+temporary file and renamed. ``runs.csv`` has a fixed header known before the first run (ids,
+status, point, axes, metrics, scenario facts, disturbance, versions); what varies between
+controllers (gains, file hashes) goes into its ``params`` JSON column. ``steps.csv`` has the
+:data:`~workbench.results.STEP_COLUMNS` (no per-controller diagnostics).
 """
 
 from __future__ import annotations
@@ -14,37 +23,98 @@ import csv
 import importlib.util
 import json
 import os
+import re
 import shutil
+import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem
-from workbench.files import check_writable_dir, write_text_atomic
+from workbench.files import check_writable_dir, write_atomic, write_text_atomic
 from workbench.manifest import library_versions, platform_info
-from workbench.results import RUN_ID_COLUMNS, STEP_COLUMNS
-from workbench.sweep.plan import Plan
-from workbench.sweep.worker import METRIC_COLUMNS
+from workbench.results import STEP_COLUMNS
+from workbench.sweep.plan import Plan, fixed_columns
 
-SCENARIO_COLUMNS = ("scenario_file", "scenario_sha256", "trajectory", "direction", "ts", "duration", "integrator",
-                    "x0", "y0", "theta0", "s_max", "omega_max", "beta_max")
 MANIFEST = "sweep.json"
 OWNED = ("runs.csv", "steps.csv", MANIFEST, "runs", "steps")
+_RUN_ID = re.compile(r"[0-9a-f]{16}")
+_PART = re.compile(r"part-[0-9]+-[0-9]+\.parquet")
 
 
 def run_columns(plan: Plan) -> list[str]:
     """The fixed ``runs.csv`` header of ``plan``."""
-    cols = [*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *plan.columns, *METRIC_COLUMNS, *SCENARIO_COLUMNS,
-            *Disturbance().meta(), "params", *(f"version_{k}" for k in library_versions())]
-    return list(dict.fromkeys(cols))
+    return list(dict.fromkeys([*fixed_columns(plan.columns), "params", *(f"version_{k}" for k in library_versions())]))
 
 
-def _cut_partial_line(path: Path) -> None:
-    """Drop an incomplete last line left by an interrupted append."""
+def read_manifest(folder: Path) -> dict[str, Any]:
+    """``sweep.json`` of ``folder`` as a dict; a located :class:`InputError` if it cannot be read."""
+    path = folder / MANIFEST
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(Problem(str(path), f"line {exc.lineno}, column {exc.colno}",
+                                 f"not valid JSON ({exc.msg}); remove the folder or pass --force to start again")) from None
+    except UnicodeDecodeError as exc:
+        raise InputError(Problem(str(path), "", f"not UTF-8 text (byte {exc.start}); remove the folder or pass --force")) from None
+    except OSError as exc:
+        raise InputError(Problem(str(path), "", f"cannot be read: {exc.strerror}")) from None
+    if not isinstance(data, dict):
+        raise InputError(Problem(str(path), "", f"must hold a JSON object, not {type(data).__name__}; "
+                                 "remove the folder or pass --force to start again"))
+    return data
+
+
+def load_runs(folder: Path, fmt: str) -> Any:
+    """The runs of a sweep folder as one DataFrame (from ``runs.csv`` or the Parquet parts)."""
+    import pandas as pd
+
+    if fmt == "parquet":
+        parts = _parts(folder / "runs")
+        return pd.concat([_read_part(p) for p in parts], ignore_index=True) if parts else pd.DataFrame()
+    return pd.read_csv(folder / "runs.csv", dtype={"error": "string", "run_id": str})
+
+
+def _parts(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.glob("*.parquet") if _PART.fullmatch(p.name)) if folder.is_dir() else []
+
+
+def _read_part(path: Path, columns: list[str] | None = None) -> Any:
+    import pandas as pd
+
+    try:
+        return pd.read_parquet(path, columns=columns)
+    except Exception as exc:  # pyarrow raises its own types for a damaged file: reported, never swallowed
+        raise InputError(Problem(str(path), "", f"cannot be read as Parquet ({type(exc).__name__}: {exc}); "
+                                 "remove it (its runs run again) or pass --force to start again")) from None
+
+
+def _cut_partial_line(path: Path) -> bool:
+    """Drop an incomplete last line left by an interrupted append; whether one was dropped."""
     with open(path, "rb+") as fh:
-        data = fh.read()
-        if data and not data.endswith(b"\n"):
-            fh.truncate(data.rfind(b"\n") + 1)
+        fh.seek(0, os.SEEK_END)
+        size = fh.tell()
+        if not size:
+            return False
+        fh.seek(size - 1)
+        if fh.read(1) == b"\n":
+            return False
+        back = min(size, 1 << 20)
+        while True:   # find the last newline without reading the whole file
+            fh.seek(size - back)
+            block = fh.read(back)
+            cut = block.rfind(b"\n")
+            if cut >= 0 or back == size:
+                fh.truncate(size - back + cut + 1 if cut >= 0 else 0)
+                return True
+            back = min(size, back * 4)
+
+
+def _expected_steps(row: dict[str, str]) -> int | None:
+    """Steps an ok run of this runs.csv row has (k = 0 … round(duration/ts)), None if unknown."""
+    try:
+        return int(round(float(row["duration"]) / float(row["ts"]))) + 1
+    except (KeyError, ValueError, ZeroDivisionError, OverflowError):
+        return None
 
 
 class Store:
@@ -54,103 +124,224 @@ class Store:
         self.out, self.plan, self.fmt = Path(out), plan, fmt
         self.columns = run_columns(plan)
         self.steps_columns = list(STEP_COLUMNS)
+        self.notes: list[str] = []
         self._parts = 0
+        self._token = f"{time.time_ns()}"
 
+    # ---- phase 1: read only ------------------------------------------------------------------
     def guard(self, force: bool) -> None:
-        """Refuse (nothing written) a folder holding another spec's results unless ``force``."""
+        """Refuse (nothing written) a folder that is not writable, holds another spec's results,
+        or whose files cannot be resumed, unless ``force`` (which replaces them)."""
         check_writable_dir(self.out)
         if self.fmt == "parquet" and not any(importlib.util.find_spec(m) for m in ("pyarrow", "fastparquet")):
             raise InputError(Problem("argument --format", "", "Parquet needs pyarrow or fastparquet, neither is "
                                      "installed; use --format csv (the default) or install pyarrow"))
-        present = [n for n in OWNED if (self.out / n).exists()]
+        present = [n for n in OWNED if (self.out / n).exists() or (self.out / n).is_symlink()]
         if not present or force:
             return
-        manifest = self.out / MANIFEST
-        if not manifest.exists():
+        if not (self.out / MANIFEST).exists():
             raise InputError(Problem("argument --out", "", f"'{self.out}' holds results ({', '.join(present)}) not made "
                                      "by a sweep; choose another folder or pass --force to replace them"))
-        old = json.loads(manifest.read_text(encoding="utf-8"))
+        old = read_manifest(self.out)
         if old.get("spec_key") != self.plan.key or old.get("format", "csv") != self.fmt:
             raise InputError(Problem("argument --out", "", f"'{self.out}' holds results of a different spec "
-                                     f"({old.get('spec', '?')}, key {str(old.get('spec_key'))[:12]}); choose another "
-                                     "folder or pass --force to replace them"))
+                                     f"({old.get('spec', '?')}, key {str(old.get('spec_key'))[:12]}, format "
+                                     f"{old.get('format', 'csv')}); choose another folder or pass --force to replace them"))
+        for name in OWNED:
+            if (self.out / name).is_symlink():
+                raise InputError(Problem(str(self.out / name), "", "is a symbolic link, not a file this sweep wrote; "
+                                         "remove it or pass --force"))
+        runs = self.out / "runs.csv"
+        if self.fmt == "csv" and runs.exists():
+            with open(runs, newline="", encoding="utf-8", errors="replace") as fh:
+                header = next(csv.reader(fh), None)
+            if header is not None and header != self.columns:
+                raise InputError(Problem(str(runs), "line 1", "header differs from this sweep's columns; "
+                                         "pass --force to start again"))
+        if self.fmt == "parquet":
+            for part in _parts(self.out / "runs"):
+                _read_part(part, ["run_id"])
 
+    # ---- phase 2: write -----------------------------------------------------------------------
     def open(self, force: bool, command: str, retry_failed: bool = False) -> set[str]:
-        """Prepare the folder (replacing owned files if ``force``); the run ids already finished.
-        With ``retry_failed`` the rows of failed runs are removed first, so those runs run again."""
+        """Prepare the folder (replacing owned files if ``force``, else repairing them); the run ids
+        already finished. With ``retry_failed`` the rows of failed runs are removed first, so those
+        runs run again. What was repaired is in :attr:`notes`."""
         if force:
             for name in OWNED:
                 p = self.out / name
-                if p.is_dir():
+                if p.is_dir() and not p.is_symlink():
                     shutil.rmtree(p)
-                elif p.exists():
+                elif p.exists() or p.is_symlink():
                     p.unlink()
         self.out.mkdir(parents=True, exist_ok=True)
+        done = self._open_csv(retry_failed) if self.fmt == "csv" else self._open_parquet(retry_failed)
+        self.write_manifest(command, self.plan.count)
+        return done
+
+    def write_manifest(self, command: str, tasks: int) -> None:
+        """Write ``sweep.json`` (``tasks``: the runs of the sweep, at most ``plan.count``)."""
         spec = self.plan.spec
         write_text_atomic(self.out / MANIFEST, json.dumps({
             "spec": str(spec.path), "spec_sha256": spec.sha256, "spec_key": self.plan.key, "format": self.fmt,
-            "name": spec.spec.name, "controllers": self.plan.controllers, "tasks": len(self.plan.tasks),
+            "name": spec.spec.name, "controllers": self.plan.controllers, "tasks": tasks,
             "seed": spec.spec.seed, "command": command, "versions": library_versions(), "platform": platform_info(),
             "columns": self.columns, "description": spec.spec.description, "notes": spec.spec.notes,
             "axes": [{"column": a.column, "location": a.location, "random": a.random} for a in spec.spec.axes],
             "samples": spec.spec.samples, "report": spec.spec.report.model_dump(mode="json")},
             indent=2, sort_keys=True) + "\n")
-        if retry_failed and self.fmt == "csv" and (self.out / "runs.csv").exists():
-            self._drop_failed(self.out / "runs.csv")
-        return self._done() if self.fmt == "csv" else self._done_parquet()
 
-    @staticmethod
-    def _drop_failed(runs: Path) -> None:
-        _cut_partial_line(runs)
-        with open(runs, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-        if not rows or "status" not in rows[0]:
-            return
-        col = rows[0].index("status")
-        kept = [rows[0]] + [r for r in rows[1:] if r and r[col] != "failed"]
-        if len(kept) < len(rows):
-            from workbench.files import write_atomic
+    def _note(self, path: Path, what: dict[str, int]) -> None:
+        said = [f"{n} {k}" for k, n in what.items() if n]
+        if said:
+            self.notes.append(f"note: repaired {path}: removed {', '.join(said)}")
 
-            write_atomic(runs, lambda fh: csv.writer(fh, lineterminator="\n").writerows(kept))
-
-    def _done(self) -> set[str]:
+    def _open_csv(self, retry_failed: bool) -> set[str]:
         runs, steps = self.out / "runs.csv", self.out / "steps.csv"
-        done: set[str] = set()
-        if runs.exists():
-            _cut_partial_line(runs)
-            with open(runs, newline="", encoding="utf-8") as fh:
-                reader = csv.reader(fh)
-                header = next(reader, None)
-                if header is not None and header != self.columns:
-                    raise InputError(Problem(str(runs), "line 1", "header differs from this sweep's columns; "
-                                             "pass --force to start again"))
-                done = {row[0] for row in reader if row}
-        else:
+        record = self.plan.spec.spec.record_steps
+        if not runs.exists():
             self._write_header(runs, self.columns)
-        if self.plan.spec.spec.record_steps:
-            if steps.exists():
-                _cut_partial_line(steps)
-                self._drop_orphans(steps, done)
-            else:
+            if record:
                 self._write_header(steps, self.steps_columns)
+            return set()
+        rows, fixes = self._read_runs(runs, retry_failed)
+        kept = rows
+        if record and steps.exists():
+            kept = self._repair_steps(steps, rows)
+        elif record:   # steps.csv is gone: the ok runs lose their steps and run again
+            self._write_header(steps, self.steps_columns)
+            kept = {k: r for k, r in rows.items() if r["status"] != "ok"}
+        if any(fixes.values()) or len(kept) != len(rows):
+            self._rewrite_runs(runs, kept)
+        self._note(runs, fixes)
+        return set(kept)
+
+    def _read_runs(self, runs: Path, retry_failed: bool) -> tuple[dict[str, dict[str, str]], dict[str, int]]:
+        fixes = {"partial last line": int(_cut_partial_line(runs)), "duplicate rows": 0, "malformed rows": 0,
+                 "failed runs (--retry-failed)": 0}
+        rows: dict[str, dict[str, str]] = {}
+        width = len(self.columns)
+        with open(runs, newline="", encoding="utf-8", errors="replace") as fh:
+            reader = csv.reader(fh)
+            next(reader, None)
+            for row in reader:
+                if len(row) != width or not _RUN_ID.fullmatch(row[0]) or row[3] not in ("ok", "failed"):
+                    fixes["malformed rows"] += 1
+                elif row[0] in rows:
+                    fixes["duplicate rows"] += 1
+                elif retry_failed and row[3] == "failed":
+                    fixes["failed runs (--retry-failed)"] += 1
+                else:
+                    rows[row[0]] = dict(zip(self.columns, row))
+        return rows, fixes
+
+    def _rewrite_runs(self, runs: Path, rows: dict[str, dict[str, str]]) -> None:
+        def write(fh: Any) -> None:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(self.columns)
+            w.writerows([r[c] for c in self.columns] for r in rows.values())
+
+        write_atomic(runs, write)
+
+    def _repair_steps(self, steps: Path, rows: dict[str, dict[str, str]]) -> dict[str, dict[str, str]]:
+        """Keep one complete step block per ok run of ``rows``; drop duplicates, malformed lines,
+        orphans (no runs.csv row) and incomplete blocks (their runs.csv row goes too, so they run
+        again). Returns the runs.csv rows that stay."""
+        partial = _cut_partial_line(steps)
+        width, expected = len(self.steps_columns), {}
+        for rid, r in rows.items():
+            if r["status"] == "ok":
+                expected[rid] = _expected_steps(r)
+        marks = {rid: bytearray(n) for rid, n in expected.items() if n is not None}
+        counts = {"partial last line": int(partial), "duplicate step rows": 0, "malformed step rows": 0,
+                  "step rows of runs without a runs.csv row": 0}
+        keep: list[bool] = []
+        with open(steps, newline="", encoding="utf-8", errors="replace") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            for row in reader:
+                ok = False
+                if len(row) != width or not _RUN_ID.fullmatch(row[0]) or not row[3].isdigit():
+                    counts["malformed step rows"] += 1
+                elif row[0] not in rows:
+                    counts["step rows of runs without a runs.csv row"] += 1
+                else:
+                    mark, k = marks.get(row[0]), int(row[3])
+                    if mark is None or k >= len(mark):
+                        counts["malformed step rows"] += 1
+                    elif mark[k]:
+                        counts["duplicate step rows"] += 1
+                    else:
+                        mark[k], ok = 1, True
+                keep.append(ok)
+        incomplete = {rid for rid, mark in marks.items() if not all(mark)} | {rid for rid, n in expected.items() if n is None}
+        if header != self.steps_columns:
+            incomplete |= set(expected)
+        kept = {rid: r for rid, r in rows.items() if rid not in incomplete}
+        counts["incomplete step blocks (those runs run again)"] = len(incomplete)
+        if any(counts.values()):
+            self._rewrite_steps(steps, keep, incomplete, header == self.steps_columns)
+        self._note(steps, counts)
+        return kept
+
+    def _rewrite_steps(self, steps: Path, keep: list[bool], incomplete: set[str], same_header: bool) -> None:
+        def write(fh: Any) -> None:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(self.steps_columns)
+            if not same_header:
+                return
+            with open(steps, newline="", encoding="utf-8", errors="replace") as src:
+                reader = csv.reader(src)
+                next(reader, None)
+                for flag, row in zip(keep, reader):
+                    if flag and row[0] not in incomplete:
+                        w.writerow(row)
+
+        write_atomic(steps, write)
+
+    def _open_parquet(self, retry_failed: bool) -> set[str]:
+        import pandas as pd
+
+        parts = _parts(self.out / "runs")
+        if not parts:
+            return set()
+        runs = pd.concat([_read_part(p) for p in parts], ignore_index=True)
+        dup = int(runs["run_id"].duplicated().sum())
+        runs = runs.drop_duplicates("run_id")
+        failed = int((runs["status"] == "failed").sum()) if retry_failed else 0
+        if failed:
+            runs = runs[runs["status"] != "failed"]
+        if dup or failed:
+            self._replace_parts(self.out / "runs", parts, runs)
+        done = set(runs["run_id"].astype(str))
+        steps_parts = _parts(self.out / "steps")
+        orphans = 0
+        if steps_parts:
+            steps = pd.concat([_read_part(p) for p in steps_parts], ignore_index=True)
+            mask = steps["run_id"].astype(str).isin(done) & ~steps.duplicated(["run_id", "step"])
+            orphans = int((~mask).sum())
+            if orphans:
+                self._replace_parts(self.out / "steps", steps_parts, steps[mask])
+        self._note(self.out / "runs", {"duplicate rows": dup, "failed runs (--retry-failed)": failed})
+        self._note(self.out / "steps", {"duplicate or orphan step rows": orphans})
         return done
+
+    def _replace_parts(self, folder: Path, old: list[Path], df: Any) -> None:
+        """Write ``df`` as one new part, then remove ``old`` (a kill in between leaves duplicates,
+        which the next start removes)."""
+        self._write_part(folder, df)
+        for p in old:
+            p.unlink()
+
+    def _write_part(self, folder: Path, df: Any) -> None:
+        folder.mkdir(exist_ok=True)
+        self._parts += 1
+        path = folder / f"part-{self._token}-{self._parts:06d}.parquet"
+        write_atomic(path, lambda fh: df.to_parquet(fh, index=False), mode="wb")
 
     @staticmethod
     def _write_header(path: Path, columns: list[str]) -> None:
         write_text_atomic(path, ",".join(columns) + "\n")
-
-    def _drop_orphans(self, steps: Path, done: set[str]) -> None:
-        """Steps of runs whose runs.csv row never arrived (interrupted) are removed."""
-        import pandas as pd
-
-        ids = pd.read_csv(steps, usecols=["run_id"], dtype=str)["run_id"]
-        keep = ids.isin(done)
-        if keep.all():
-            return
-        df = pd.read_csv(steps, dtype={"run_id": str})[keep.to_numpy()]
-        from workbench.files import write_atomic
-
-        write_atomic(steps, lambda fh: df.to_csv(fh, index=False, float_format="%.10g"))
 
     def append(self, outcomes: Iterable[dict[str, Any]]) -> None:
         """Append finished runs (steps first, then their runs.csv rows)."""
@@ -171,11 +362,9 @@ class Store:
         runs_df = pd.DataFrame(rows).reindex(columns=self.columns)
         steps_df = pd.concat(steps, ignore_index=True) if steps else None
         if self.fmt == "parquet":
-            self._parts += 1
             for name, df in (("steps", steps_df), ("runs", runs_df)):
                 if df is not None:
-                    (self.out / name).mkdir(exist_ok=True)
-                    df.to_parquet(self.out / name / f"part-{os.getpid()}-{self._parts:06d}.parquet", index=False)
+                    self._write_part(self.out / name, df)
             return
         if steps_df is not None:
             self._append_csv(self.out / "steps.csv", steps_df)
@@ -183,13 +372,13 @@ class Store:
 
     @staticmethod
     def _append_csv(path: Path, df: Any) -> None:
-        with open(path, "a", newline="", encoding="utf-8") as fh:
-            df.to_csv(fh, header=False, index=False, float_format="%.10g")
-            fh.flush()
-            os.fsync(fh.fileno())
-
-    def _done_parquet(self) -> set[str]:
-        import pandas as pd
-
-        parts = sorted((self.out / "runs").glob("*.parquet")) if (self.out / "runs").exists() else []
-        return set(pd.concat([pd.read_parquet(p, columns=["run_id"]) for p in parts])["run_id"]) if parts else set()
+        """Append ``df`` in one write (a kill leaves at most a partial last line, cut off on resume)."""
+        text = df.to_csv(header=False, index=False, float_format="%.10g", lineterminator="\n")
+        try:
+            with open(path, "a", newline="", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            raise OSError(exc.errno, f"{exc.strerror or exc} (while appending; the next run cuts the partial row "
+                          "off and resumes)", str(path)) from None

@@ -15,10 +15,9 @@ from typing import Any
 from workbench.controllers import Controller, ControllerContext, factory
 from workbench.files import sha256_text
 from workbench.manifest import library_versions
-from workbench.metrics import UNITS
 from workbench.scenario import LoadedScenario, Scenario
 from workbench.simulate import Result, simulate
-from workbench.sweep.files import materialise
+from workbench.sweep.files import RunFiles, check_read
 from workbench.sweep.plan import Task
 from workbench.trajectory import Reference
 
@@ -34,19 +33,25 @@ def _cached(key: str, make: Any) -> Any:
     return _CACHE[key]
 
 
-def build(task: Task) -> tuple[LoadedScenario, Controller, Reference]:
-    """The loaded scenario, the (cached, reset) controller and the reference of ``task``."""
+def build(task: Task, files: RunFiles) -> tuple[LoadedScenario, Controller, Reference]:
+    """The loaded scenario, the (cached, reset) controller and the reference of ``task``; the
+    files the controller reads are written into ``files`` (this chunk's private folder)."""
     sc = Scenario.model_validate(task.scenario)
     loaded = LoadedScenario(sc, None, task.scenario_sha256)
     loaded.path = task.scenario_path  # type: ignore[assignment]
     ref_key = sha256_text(json.dumps([task.scenario["trajectory"], sc.simulation.ts, sc.n_steps], sort_keys=True))
     ref = _cached("ref" + ref_key, sc.reference)
-    options = dict(task.options, **{k: str(materialise(v)) for k, v in task.files.items()})
     ctl_key = sha256_text(json.dumps([task.controller, task.options, {k: sha256_text(v) for k, v in task.files.items()},
                                       task.scenario["robot"], sc.initial.wheel_speeds, ref_key], sort_keys=True, default=str))
     make = factory(task.controller)
-    controller = _cached("ctl" + ctl_key, lambda: make(ControllerContext.for_scenario(
-        sc, ref, options, source=f"options of controller '{task.controller}'")))
+
+    def fresh() -> Controller:
+        what = f"options of controller '{task.controller}'"
+        made = make(ControllerContext.for_scenario(sc, ref, files.options(task.options, task.files), source=what))
+        check_read(made, task.files, what)
+        return made
+
+    controller = _cached("ctl" + ctl_key, fresh)
     return loaded, controller, ref
 
 
@@ -63,11 +68,18 @@ def _row(task: Task, result: Result | None, error: str, wall: float) -> dict[str
     return row
 
 
-def run_task(task: Task, record_steps: bool) -> dict[str, Any]:
+def failed_row(task: Task, error: str, wall: float = 0.0) -> dict[str, Any]:
+    """The runs.csv row of a task that did not run or did not finish, with its reason."""
+    return _row(task, None, error, wall)
+
+
+def run_task(task: Task, record_steps: bool, files: RunFiles) -> dict[str, Any]:
     """Simulate one task; ``{"row": runs.csv row, "steps": columns or None}``."""
+    if task.error:
+        return {"row": failed_row(task, task.error), "steps": None}
     t0 = time.perf_counter()
     try:
-        loaded, controller, ref = build(task)
+        loaded, controller, ref = build(task, files)
         result = simulate(loaded, controller, ref)
     except Exception as exc:  # recorded in runs.csv with its type; the sweep goes on
         return {"row": _row(task, None, f"{type(exc).__name__}: {exc}".replace("\n", " | "), time.perf_counter() - t0),
@@ -81,19 +93,19 @@ def _batch_key(task: Task) -> str | None:
     from workbench.sweep.batch import BATCH_LAWS
 
     dist = task.scenario.get("disturbance")
-    if task.controller not in BATCH_LAWS or task.scenario["simulation"]["integrator"] != "arc" or \
+    if task.error or task.controller not in BATCH_LAWS or task.scenario["simulation"]["integrator"] != "arc" or \
             (dist is not None and Scenario.model_validate(task.scenario).disturbance.is_active()):  # type: ignore[union-attr]
         return None
     same = {k: v for k, v in task.scenario.items() if k not in ("initial", "name", "description", "notes")}
     return sha256_text(json.dumps([task.controller, task.options, task.files, same], sort_keys=True, default=str))
 
 
-def run_batch(tasks: list[Task], record_steps: bool) -> list[dict[str, Any]]:
+def run_batch(tasks: list[Task], record_steps: bool, files: RunFiles) -> list[dict[str, Any]]:
     """Run tasks that differ only in their initial state together (batched simulation)."""
     from workbench.sweep.batch import simulate_batch
 
     t0 = time.perf_counter()
-    loaded, controller, ref = build(tasks[0])
+    loaded, controller, ref = build(tasks[0], files)
     runs = [LoadedScenario(Scenario.model_validate(t.scenario), t.scenario_path, t.scenario_sha256) for t in tasks]  # type: ignore[arg-type]
     results = simulate_batch(runs, controller, ref)
     wall = (time.perf_counter() - t0) / len(tasks)
@@ -107,7 +119,13 @@ def run_batch(tasks: list[Task], record_steps: bool) -> list[dict[str, Any]]:
 def run_chunk(tasks: list[Task], record_steps: bool, batch: bool = True) -> list[dict[str, Any]]:
     """Run ``tasks`` (the unit of work sent to a Dask worker): runs that can be batched together
     are (``batch``), the others one after the other. If a batch raises, its runs are repeated one
-    by one, so that each failure is recorded against its own run."""
+    by one, so that each failure is recorded against its own run. The files the controllers read
+    live in a private folder of this call, removed when it returns (or raises)."""
+    with RunFiles() as files:
+        return _run_chunk(tasks, record_steps, batch, files)
+
+
+def _run_chunk(tasks: list[Task], record_steps: bool, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
     groups: dict[str, list[Task]] = {}
     single: list[Task] = []
     for t in tasks:
@@ -119,14 +137,11 @@ def run_chunk(tasks: list[Task], record_steps: bool, batch: bool = True) -> list
             single += group
             continue
         try:
-            outcomes = run_batch(group, record_steps)
+            outcomes = run_batch(group, record_steps, files)
         except Exception:  # not swallowed: every run of the batch is repeated alone and records its own error
-            outcomes = [run_task(t, record_steps) for t in group]
+            outcomes = [run_task(t, record_steps, files) for t in group]
         done.update({o["row"]["run_id"]: o for o in outcomes})
     for t in single:
-        done[t.run_id] = run_task(t, record_steps)
+        done[t.run_id] = run_task(t, record_steps, files)
     return [done[t.run_id] for t in tasks]
 
-
-#: Metric columns every runs.csv of a sweep has, in order.
-METRIC_COLUMNS = tuple(UNITS)

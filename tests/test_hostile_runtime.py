@@ -1,0 +1,332 @@
+"""Issue 10, runtime side: each test reproduces an input of the attack and checks the defence.
+
+Item 2 (grade trusted a shared temp cache), 4 (unbounded sweep grids), 5 (--scheduler at
+something that is not a Dask scheduler), 8 (Parquet end to end), 9 (refusals write nothing,
+a corrupt sweep.json is one located line), 10 (stale staging folders, umask, ENOSPC), 11 (an
+infeasible QP read as success), 16 (skipped submissions, stale feedback folders).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import stat
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from tests.conftest import ROOT
+from workbench.errors import InputError
+from workbench.files import sha256_text
+
+HEADING = ROOT / "exercises" / "heading_five"
+
+
+# ---------------------------------------------------------------- item 2: nothing on disk is trusted
+def _scores(result):
+    return {g.submission.id: g.score for g in result.graded}
+
+
+def test_a_planted_file_in_the_old_shared_cache_does_not_change_a_grade(tmp_path):
+    """The attack: the starter's rule base, as grade re-serialises it, was cached at
+    <tmp>/workbench-sweep-<uid>/<sha256[:20]>.toml and reused unchecked; overwriting it with the
+    teacher's solution raised the starter from 20 to 100. Planting it now changes nothing."""
+    from workbench.exercise import load_exercise
+    from workbench.grading.grade import grade_class
+    from workbench.grading.submission import read_submission
+
+    ex = load_exercise(HEADING)
+    subs = tmp_path / "subs"
+    subs.mkdir()
+    (subs / "starter.toml").write_text((HEADING / "starter.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    starter = read_submission("starter.toml", subs / "starter.toml", ex)
+    solution = read_submission("solution.toml", HEADING / "teacher" / "solution.toml", ex)
+    cache = Path(tempfile.gettempdir()) / f"workbench-sweep-{os.getuid()}"
+    cache.mkdir(exist_ok=True)
+    planted = cache / f"{sha256_text(starter.text)[:20]}.toml"
+    planted.write_text(solution.text, encoding="utf-8")
+    try:
+        result = grade_class(HEADING, [subs], tmp_path / "out", workers=1, figures=False)
+    finally:
+        planted.unlink()
+    assert _scores(result) == {"starter.toml": 20.0}
+
+
+def test_controllers_read_files_written_this_run_into_a_private_folder_removed_afterwards(tmp_path, monkeypatch):
+    """Each chunk writes its files into a fresh 0700 folder of its own and removes it afterwards."""
+    from workbench.sweep import files as files_mod
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+    from workbench.sweep.worker import run_chunk
+
+    seen: list[tuple[Path, int]] = []
+    real = files_mod.RunFiles.write
+
+    def spy(self, name, data):
+        path = real(self, name, data)
+        seen.append((path.parent, stat.S_IMODE(path.parent.stat().st_mode)))
+        return path
+
+    monkeypatch.setattr(files_mod.RunFiles, "write", spy)
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["mpc"]\n'
+                    f'[options.mpc]\nsettings = "{ROOT / "settings" / "mpc.toml"}"\n'
+                    '[set]\n"scenario.simulation.duration" = 1.0\n', encoding="utf-8")
+    tasks = plan(read_spec(spec)).tasks
+    before = len(seen)
+    out = run_chunk(tasks, False)
+    assert [o["row"]["status"] for o in out] == ["ok"]
+    folders = {f for f, _ in seen[before:]}
+    assert len(folders) == 1 and all(mode == 0o700 for _, mode in seen)
+    folder = folders.pop()
+    assert folder.name.startswith(f"workbench-files-tmp-{os.getpid()}-") and not folder.exists()
+
+
+def test_a_file_changed_between_writing_and_reading_is_a_failed_run_not_a_result(tmp_path, monkeypatch):
+    from workbench.sweep import files as files_mod
+    from workbench.sweep.plan import Task
+    from workbench.sweep.worker import _CACHE, run_chunk
+
+    scenario = __import__("workbench.scenario", fromlist=["load_scenario"]).load_scenario(ROOT / "scenarios" / "paper.toml")
+    text = (ROOT / "settings" / "mpc.toml").read_text(encoding="utf-8")
+    real = files_mod.RunFiles.write
+
+    def tamper(self, name, data):
+        path = real(self, name, data)
+        path.write_text(data.decode() + "\n# changed by someone else\n", encoding="utf-8")
+        return path
+
+    monkeypatch.setattr(files_mod.RunFiles, "write", tamper)
+    _CACHE.clear()
+    data = scenario.scenario.model_dump(mode="json")
+    task = Task("0123456789abcdef", 0, 0, "mpc", data, {}, {"settings": text}, {}, "", scenario.sha256)
+    out, = run_chunk([task], False)
+    assert out["row"]["status"] == "failed"
+    assert "the settings file changed between writing and reading it" in out["row"]["error"]
+
+
+def test_stale_private_folders_of_dead_processes_are_removed_and_live_ones_kept(tmp_path):
+    from workbench.outputs import PrivateFolder, host_tag
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    base = Path(tempfile.gettempdir())
+    stale = base / f"workbench-files-tmp-{dead.pid}-{host_tag()}-abc123"
+    live = base / f"workbench-files-tmp-{os.getppid()}-{host_tag()}-abc123"
+    for folder in (stale, live):
+        folder.mkdir(exist_ok=True)
+        (folder / "x.toml").write_text("x")
+    try:
+        with PrivateFolder() as private:
+            private.write("a.toml", b"a")
+        assert not stale.exists() and live.exists()
+    finally:
+        for folder in (stale, live):
+            if folder.exists():
+                (folder / "x.toml").unlink()
+                folder.rmdir()
+
+
+# ---------------------------------------------------------------- item 4: sweep sizes are counted first
+GRID = f"""
+scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
+controllers = ["kanayama", "samson"]
+[[axes]]
+location = "controllers.kanayama.kx"
+linspace = [1.0, 2.0, 1000]
+[[axes]]
+location = "controllers.kanayama.ky"
+linspace = [1.0, 2.0, 1000]
+[[axes]]
+location = "controllers.kanayama.ktheta"
+linspace = [1.0, 2.0, 1000]
+"""
+
+
+def _spec(tmp: Path, text: str, name: str = "grid.toml") -> Path:
+    path = tmp / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_three_axes_of_a_thousand_values_are_refused_before_anything_is_built(tmp_path, cli):
+    """The attack: three linspace axes of 1000 values (even with --limit 1) grew to 20 GB in 54 s."""
+    spec = _spec(tmp_path, GRID)
+    t0 = time.perf_counter()
+    r = cli("sweep", str(spec), "--out", str(tmp_path / "out"), "--limit", "1", "--workers", "1")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert (f"error: {spec}: axes: the sweep asks for 1000 × 1000 × 1000 grid points × 1 sample × 2 controllers "
+            "= 2,000,000,000 runs; at most 100,000 runs per sweep") in r.stderr
+    assert not (tmp_path / "out").exists()
+    assert time.perf_counter() - t0 < 120   # a generous bound for a loaded machine; it used to run out of memory
+
+
+@pytest.mark.parametrize("count", ["1e8", "1e12"])
+def test_a_huge_linspace_count_is_refused_at_its_axis(tmp_path, count):
+    """The attack: a count of 1e8 hung, 1e12 crashed with _ArrayMemoryError."""
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+
+    spec = _spec(tmp_path, GRID.replace("linspace = [1.0, 2.0, 1000]\n[[axes]]\nlocation = \"controllers.kanayama.ky\"",
+                                        f"linspace = [1.0, 2.0, {count}]\n[[axes]]\nlocation = \"controllers.kanayama.ky\""))
+    with pytest.raises(InputError) as info:
+        plan(read_spec(spec))
+    assert [str(p) for p in info.value.problems] == [
+        f"{spec}: axes[0].linspace: count (third item) {float(count):g} is above the maximum of 100,000 runs per sweep "
+        "(docs/sweeps.md)"]
+
+
+def test_samples_times_controllers_count_too(tmp_path):
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama", "samson"]\n'
+                           "samples = 60000\n")
+    with pytest.raises(InputError, match=r"samples: the sweep asks for 60000 samples × 2 controllers = 120,000 runs"):
+        plan(read_spec(spec))
+
+
+def test_limit_makes_only_the_tasks_it_runs(tmp_path, monkeypatch):
+    """--limit must not materialise the grid: with 100 000 points planned, --limit 2 builds 2 scenarios."""
+    from workbench.sweep import plan as plan_mod
+    from workbench.sweep.engine import run_sweep
+
+    text = GRID.replace('controllers = ["kanayama", "samson"]', 'controllers = ["kanayama"]') \
+        .replace("linspace = [1.0, 2.0, 1000]", "linspace = [1.0, 2.0, 100]", 2) \
+        .replace("linspace = [1.0, 2.0, 1000]", "linspace = [1.0, 2.0, 10]")
+    text += '[set]\n"scenario.simulation.duration" = 1.0\n'
+    applied = []
+    real = plan_mod._Applier.apply
+
+    def count(self, assign, seed):
+        applied.append(seed)
+        return real(self, assign, seed)
+
+    monkeypatch.setattr(plan_mod._Applier, "apply", count)
+    s = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=1, limit=2)
+    made = [a for a in applied if a is not None]   # probes pass seed None; tasks their disturbance seed
+    assert (s.ok, len(made)) == (2, 2)
+    assert len(pd.read_csv(tmp_path / "out" / "runs.csv")) == 2
+
+
+# ---------------------------------------------------------------- item 5: --scheduler that is not Dask
+class _Server:
+    """A local TCP server on a free port running ``serve(conn)`` for each connection."""
+
+    def __init__(self, serve):
+        self.sock = socket.socket()
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(16)
+        self.port = self.sock.getsockname()[1]
+        self.conns: list[socket.socket] = []
+        self.serve = serve
+        threading.Thread(target=self._loop, daemon=True).start()
+
+    def _loop(self):
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            self.conns.append(conn)
+            threading.Thread(target=self.serve, args=(conn,), daemon=True).start()
+
+    def close(self):
+        self.sock.close()
+        for c in self.conns:
+            c.close()
+
+
+def _silent(conn):
+    time.sleep(60)
+
+
+def _http(conn):
+    conn.recv(65536)
+    conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+
+
+def _garbage(conn):
+    conn.sendall(b"\xff" * 32 + b"SSH-2.0-OpenSSH_9.6\r\n")   # what made distributed try to allocate 3.07 EiB
+
+
+def _http_greeting(conn):
+    conn.sendall(b"HTTP/1.1 200 OK\r\n\r\n" + b"x" * 64)
+
+
+@pytest.mark.parametrize("serve,reason", [
+    (_silent, "accepts connections but sends nothing"),
+    (_http, "accepts connections but sends nothing"),
+    (_garbage, "answered with bytes that are not the Dask protocol"),
+    (_http_greeting, "answered with bytes that are not the Dask protocol"),
+], ids=["silent", "http", "garbage", "http-greeting"])
+@pytest.mark.parametrize("command", ["sweep", "grade"])
+def test_a_scheduler_address_that_is_not_dask_fails_within_the_deadline_with_one_line(tmp_path, serve, reason, command):
+    """The attack: a silent listener hung sweep > 90 s and grade > 40 s, an HTTP server > 60 s,
+    an unexpected answer crashed with _ArrayMemoryError. Now: one line, exit 2, nothing written."""
+    server = _Server(serve)
+    try:
+        address = f"tcp://127.0.0.1:{server.port}"
+        if command == "sweep":
+            spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama"]\n')
+            args = ["sweep", str(spec), "--out", str(tmp_path / "out"), "--scheduler", address]
+        else:
+            args = ["grade", str(HEADING), str(HEADING / "starter.toml"), "--out", str(tmp_path / "out"),
+                    "--scheduler", address]
+        code = ("import sys, time; from workbench.cli import main\n"
+                "t0 = time.monotonic()\n"
+                "try:\n    main(sys.argv[1:])\n"
+                "finally:\n    print(f'seconds {time.monotonic() - t0:.2f}', file=sys.stderr)\n")
+        r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120,
+                           env=dict(os.environ, PYTHONWARNINGS="ignore"), cwd=ROOT)
+    finally:
+        server.close()
+    lines = [ln for ln in r.stderr.splitlines() if not ln.startswith("seconds ")]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert lines[0] == f"error: argument --scheduler: '{address}' is not a Dask scheduler: it {reason}" + lines[0].split(reason, 1)[1]
+    seconds = float(r.stderr.split("seconds ")[-1])
+    assert seconds < 30   # the deadline is 5 s from the first byte sent; the rest is this loaded machine starting up
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_real_scheduler_passes_the_probe_and_a_worker_address_is_refused():
+    from distributed import LocalCluster
+
+    from workbench.sweep.scheduler import connect
+
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None, protocol="tcp") as cluster:
+        client = connect(cluster.scheduler_address)
+        try:
+            assert client.scheduler_info()["type"] == "Scheduler"
+        finally:
+            client.close()
+        worker = next(iter(cluster.scheduler_info["workers"]))
+        with pytest.raises(InputError, match="argument --scheduler: "):
+            connect(worker, timeout=3.0)
+
+
+def test_the_probe_reads_a_real_dask_handshake_byte_for_byte():
+    """Independent truth: the bytes a real scheduler sends are what the probe decodes."""
+    from distributed import LocalCluster
+
+    from workbench.sweep.scheduler import _frames, host_port
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None, protocol="tcp") as cluster:
+        with socket.create_connection(host_port(cluster.scheduler_address), timeout=5) as sock:
+            sock.settimeout(5)
+            (size,) = struct.unpack("<Q", sock.recv(8))
+            body = b""
+            while len(body) < size:
+                body += sock.recv(size - len(body))
+    import msgpack
+
+    message = msgpack.unpackb(_frames(body)[0], raw=False)
+    assert message["python"][:2] == list(sys.version_info[:2]) and "compression" in message
