@@ -330,3 +330,117 @@ def test_the_probe_reads_a_real_dask_handshake_byte_for_byte():
 
     message = msgpack.unpackb(_frames(body)[0], raw=False)
     assert message["python"][:2] == list(sys.version_info[:2]) and "compression" in message
+
+
+# ---------------------------------------------------------------- items 8 and 9: Parquet; refusals write nothing
+SMALL = f"""
+scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
+controllers = ["kanayama", "samson"]
+seed = 3
+samples = 2
+[set]
+"scenario.simulation.duration" = 3.0
+"scenario.disturbance.pose_noise" = [0.005, 0.005, 0.01]
+[[axes]]
+location = "controllers.kanayama.kx"
+values = [1.0, 2.0]
+"""
+
+
+def test_parquet_sweep_and_report_only_work_end_to_end(tmp_path, cli):
+    """The attack: --format parquet ran all runs, then exited 2 with 'not a sweep folder (needs
+    sweep.json and runs.csv)'; --report-only on that folder failed the same way."""
+    pytest.importorskip("pyarrow")
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "pq"
+    r = cli("sweep", str(spec), "--out", str(out), "--format", "parquet", "--workers", "1")
+    assert r.returncode == 0, r.stderr
+    assert "6 ok, 0 failed" in r.stdout and f"wrote {out / 'report.md'}" in r.stdout
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary["runs"].sum() == 6 and not (out / "runs.csv").exists()
+    (out / "report.md").unlink()
+    r = cli("sweep", str(spec), "--out", str(out), "--report-only")
+    assert r.returncode == 0, r.stderr
+    assert "6 of 6 runs present (6 ok, 0 failed)" in (out / "report.md").read_text(encoding="utf-8")
+
+
+def test_parquet_resume_retries_failed_runs_and_drops_duplicate_parts(tmp_path):
+    pytest.importorskip("pyarrow")
+    from workbench.sweep.engine import run_sweep
+
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "pq"
+    run_sweep(spec, out, workers=1, fmt="parquet")
+    part = sorted((out / "runs").glob("part-*.parquet"))[0]
+    df = pd.read_parquet(part)
+    df.loc[df.index[0], "status"] = "failed"
+    df.to_parquet(out / "runs" / "part-1-000001.parquet", index=False)   # a duplicate of the rows, one failed
+    again = run_sweep(spec, out, workers=1, fmt="parquet", retry_failed=False)
+    assert again.ok == 0 and any("removed" in n and "duplicate rows" in n for n in again.notes)
+    runs = pd.concat([pd.read_parquet(p) for p in (out / "runs").glob("*.parquet")])
+    assert runs["run_id"].is_unique and len(runs) == 6
+
+
+def test_refusing_a_corrupt_runs_csv_leaves_sweep_json_untouched(tmp_path, cli):
+    """The attack: refusing a runs.csv with a wrong header still rewrote sweep.json."""
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "out"
+    assert cli("sweep", str(spec), "--out", str(out), "--workers", "1", "--limit", "2", "--no-report").returncode == 0
+    runs = out / "runs.csv"
+    runs.write_text("garbage,header\n" + runs.read_text(encoding="utf-8").split("\n", 1)[1], encoding="utf-8")
+    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in out.iterdir()}
+    time.sleep(0.01)
+    r = cli("sweep", str(spec), "--out", str(out), "--workers", "1", "--no-report")
+    assert r.returncode == 2
+    assert r.stderr.strip() == f"error: {runs}: line 1: header differs from this sweep's columns; pass --force to start again"
+    assert {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("text,where", [
+    ('{"spec": "x", "spec_key": ', "line 1, column 27: not valid JSON (Expecting value)"),
+    ("[1, 2]", "must hold a JSON object, not list"),
+    ("\xff\xfe", "not valid JSON"),
+])
+def test_a_corrupt_sweep_json_is_one_located_line_for_the_sweep_and_its_report(tmp_path, text, where):
+    from workbench.sweep.engine import run_sweep
+    from workbench.sweep.report import write_report
+
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "out"
+    run_sweep(spec, out, workers=1, limit=1)
+    (out / "sweep.json").write_text(text, encoding="utf-8")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    for attempt in (lambda: run_sweep(spec, out, workers=1), lambda: write_report(out)):
+        with pytest.raises(InputError) as info:
+            attempt()
+        problem, = info.value.problems
+        assert problem.source == str(out / "sweep.json") and where in str(problem)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_corrupt_sweep_json_gives_no_traceback_at_the_command_line(tmp_path, cli):
+    """The attack: a corrupt sweep.json gave a JSONDecodeError traceback."""
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "out"
+    assert cli("sweep", str(spec), "--out", str(out), "--workers", "1", "--limit", "1", "--no-report").returncode == 0
+    (out / "sweep.json").write_text('{"spec": "x", "spec_key": ', encoding="utf-8")
+    for extra in (["--workers", "1"], ["--report-only"]):
+        r = cli("sweep", str(spec), "--out", str(out), *extra)
+        assert r.returncode == 2 and "Traceback" not in r.stderr
+        assert r.stderr.strip() == (f"error: {out / 'sweep.json'}: line 1, column 27: not valid JSON (Expecting value); "
+                                    "remove the folder or pass --force to start again")
+
+
+def test_a_sweep_json_missing_keys_is_located_for_the_report(tmp_path):
+    from workbench.sweep.engine import run_sweep
+    from workbench.sweep.report import write_report
+
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "out"
+    run_sweep(spec, out, workers=1, limit=1)
+    man = json.loads((out / "sweep.json").read_text())
+    axes = man.pop("axes")
+    del man["seed"]
+    man["name"] = "../../../escaped"
+    (out / "sweep.json").write_text(json.dumps(man))
+    with pytest.raises(InputError) as info:
+        write_report(out)
+    assert sorted(p.location for p in info.value.problems) == ["axes", "seed"]
+    man["axes"], man["seed"] = axes, 3
+    (out / "sweep.json").write_text(json.dumps(man))
+    written = write_report(out)
+    assert all(p.parent == out for p in written) and not (tmp_path.parent / "escaped.png").exists()
