@@ -444,3 +444,126 @@ def test_a_sweep_json_missing_keys_is_located_for_the_report(tmp_path):
     (out / "sweep.json").write_text(json.dumps(man))
     written = write_report(out)
     assert all(p.parent == out for p in written) and not (tmp_path.parent / "escaped.png").exists()
+
+
+# ---------------------------------------------------------------- item 16: every skipped entry has a row
+def _csv_rows(path: Path) -> dict[str, dict[str, str]]:
+    import csv
+
+    with open(path, encoding="utf-8") as fh:
+        return {r["submission"]: r for r in csv.DictReader(fh)}
+
+
+def test_every_skipped_entry_of_a_submission_folder_gets_a_row_with_its_reason(tmp_path, monkeypatch):
+    """The attack: grade skipped dotfiles and symlinked folders silently; a FIFO hung it forever."""
+    from workbench.grading.grade import grade_class
+
+    subs = tmp_path / "subs"
+    (subs / "group").mkdir(parents=True)
+    starter = (HEADING / "starter.toml").read_text(encoding="utf-8")
+    (subs / "alice.toml").write_text(starter, encoding="utf-8")
+    (subs / ".bob.toml").write_text(starter, encoding="utf-8")
+    (subs / ".git").mkdir()
+    (subs / ".git" / "x.toml").write_text(starter, encoding="utf-8")
+    (subs / "notes.txt").write_text("hello", encoding="utf-8")
+    (subs / "linked").symlink_to(tmp_path, target_is_directory=True)
+    (subs / "locked").mkdir()
+    os.mkfifo(subs / "fifo.toml")
+    real_scandir = os.scandir
+
+    def scandir(path="."):
+        if isinstance(path, (str, os.PathLike)) and Path(path).name == "locked":
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_scandir(path)
+
+    monkeypatch.setattr(os, "scandir", scandir)
+    result = grade_class(HEADING, [subs], tmp_path / "out", workers=1, figures=False)
+    graded = {g.submission.id: g.submission.status for g in result.graded}
+    assert graded == {"alice.toml": "valid", "fifo.toml": "not_regular"}
+    rows = _csv_rows(tmp_path / "out" / "summary.csv")
+    skipped = {k: r["reason"] for k, r in rows.items() if r["status"] == "skipped"}
+    assert skipped == {
+        ".bob.toml": "hidden file (the name starts with '.'): not looked at",
+        ".git/": "hidden folder (the name starts with '.'): not looked at",
+        "linked/": "symbolic link to a folder: not followed",
+        "locked": "folder cannot be listed (Permission denied)",
+        "notes.txt": "not a rule base ('.txt'; a submission is a .toml or .fis file)",
+    }
+    assert all(r["rank"] == "" and r["score"] == "" for k, r in rows.items() if k in skipped)
+    assert "5 other entries of the submission folders were not graded" in (tmp_path / "out" / "leaderboard.md").read_text()
+
+
+def test_a_fifo_named_as_a_submission_is_refused_without_blocking(tmp_path, cli):
+    fifo = tmp_path / "subs" / "fifo.toml"
+    fifo.parent.mkdir()
+    os.mkfifo(fifo)
+    (tmp_path / "subs" / "a.toml").write_text((HEADING / "starter.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    r = cli("grade", str(HEADING), str(tmp_path / "subs"), "--workers", "1", "--no-figures", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    assert "fifo.toml  (not_regular: is not a regular file" in r.stdout
+
+
+def test_feedback_of_an_earlier_class_is_removed_and_foreign_files_are_left_with_a_note(tmp_path):
+    """The attack: feedback folders of an earlier class stayed in --out after grading another."""
+    from workbench.grading.grade import grade_class
+
+    starter = (HEADING / "starter.toml").read_text(encoding="utf-8")
+    first, second, out = tmp_path / "a", tmp_path / "b", tmp_path / "out"
+    for folder, names in ((first, ("alice", "bob")), (second, ("carol",))):
+        folder.mkdir()
+        for n in names:
+            (folder / f"{n}.toml").write_text(starter, encoding="utf-8")
+    grade_class(HEADING, [first], out, workers=1, figures=False, teacher=True)
+    assert {p.name for p in (out / "submissions").iterdir()} == {"alice.toml", "bob.toml"}
+    (out / "submissions" / "mine").mkdir()
+    (out / "submissions" / "mine" / "notes.md").write_text("the teacher's own notes")
+    (out / "submissions" / "bob.toml" / "extra.txt").write_text("added by hand")
+    result = grade_class(HEADING, [second], out, workers=1, figures=False)
+    assert {p.name for p in (out / "submissions").iterdir()} == {"carol.toml", "mine", "bob.toml"}
+    assert sorted(p.name for p in (out / "submissions" / "bob.toml").iterdir()) == ["extra.txt"]
+    assert not (out / "teacher").exists()      # the earlier grading's teacher file went with it
+    assert (out / "submissions" / "mine" / "notes.md").read_text() == "the teacher's own notes"
+    notes = "\n".join(result.notes)
+    assert "removed the feedback of 2 submission(s) of an earlier grading that are not in this one: alice.toml, bob.toml" in notes
+    assert "also holds bob.toml, mine, not written by workbench grade" in notes
+    assert set(json.loads((out / "grade.json").read_text())["files"]) == {
+        "leaderboard.html", "leaderboard.md", "summary.csv", "submissions/carol.toml/feedback.html",
+        "submissions/carol.toml/feedback.json", "submissions/carol.toml/feedback.md"}
+
+
+# ---------------------------------------------------------------- item 10: ENOSPC leaves no partial feedback
+def test_disk_full_while_grading_leaves_the_previous_outputs_and_names_the_file(tmp_path, monkeypatch):
+    """The attack: disk full during grade left partial feedback and named no file."""
+    import errno
+
+    from workbench.grading import output as output_mod
+    from workbench.grading.grade import grade_class
+
+    subs, out = tmp_path / "subs", tmp_path / "out"
+    subs.mkdir()
+    (subs / "alice.toml").write_text((HEADING / "starter.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    grade_class(HEADING, [subs], out, workers=1, figures=False)
+    before = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    (subs / "bob.toml").write_text((HEADING / "starter.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    real = output_mod.write_atomic
+    calls = []
+
+    def full_disk(path, write, mode="w"):
+        calls.append(path)
+
+        def fill(fh):
+            if len(calls) == 3:   # the third file of the grading: half written when the disk is full
+                fh.write(b"partial" if "b" in mode else "partial")
+                raise OSError(errno.ENOSPC, "No space left on device")
+            write(fh)
+
+        return real(path, fill, mode)
+
+    monkeypatch.setattr(output_mod, "write_atomic", full_disk)
+    with pytest.raises(OSError) as info:
+        grade_class(HEADING, [subs], out, workers=1, figures=False)
+    assert info.value.errno == errno.ENOSPC
+    assert info.value.filename == str(out / "submissions" / "alice.toml" / "feedback.json")
+    assert "No space left on device; nothing was changed in" in info.value.strerror
+    after = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert after == before          # no partial feedback, no staging folder, no lock left behind

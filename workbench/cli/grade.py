@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import click
@@ -40,7 +41,7 @@ def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, worke
 
     try:
         result = grade_class(exercise, list(submissions), out, workers=workers, scheduler=scheduler, progress=show,
-                             figures=not no_figures, teacher=teacher)
+                             figures=not no_figures, teacher=teacher, command=" ".join(["workbench", *sys.argv[1:]]))
     finally:
         if bar.live.is_started:
             bar.stop()
@@ -48,6 +49,10 @@ def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, worke
         s = g.submission
         note = "" if s.valid else f"  ({s.status}: {s.reason})"
         click.echo(f"{g.score:6g} / {g.max_score:g}  {s.id}{note}")
+    for skip in result.skipped:
+        click.echo(f"     -          {skip.id}  (skipped: {skip.reason})")
+    for note in result.notes:
+        click.echo(note, err=True)
     click.echo(f"graded {len(result.graded)} submission(s), {result.runs} run(s) in {result.wall_s:.1f} s; "
                f"wrote {result.out / 'summary.csv'}, {result.out / 'leaderboard.html'} and {result.out / 'submissions'}/")
 

@@ -15,8 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from workbench.files import write_atomic, write_text_atomic
 from workbench.fuzzy.definition import RuleBase
 from workbench.fuzzy.membership import sample, universe
+from workbench.outputs import slug
 
 
 @dataclass
@@ -199,11 +201,13 @@ def diff_markdown(d: Diff, figures: list[str] | None = None) -> str:
     return "\n".join(lines)
 
 
+def _write_png(path: Path, data: bytes) -> None:
+    write_atomic(path, lambda fh: fh.write(data), mode="wb")
+
+
 def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
     """Write the membership overlays, the curve/surface differences, ``diff.md`` and ``diff.html``
     into ``out``; returns the Markdown and the paths."""
-    from workbench.files import write_text_atomic
-    from workbench.grading.feedback import write_bytes_atomic
     from workbench.report.document import html_report
     from workbench.report.grade_plots import figure_curve_difference, figure_overlay, png_bytes
 
@@ -219,12 +223,12 @@ def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
         xb = universe(vb.universe[0], vb.universe[1], d.b.inference.resolution)
         fig = figure_overlay(v.name, vb.unit, xa, {t: sample(s.shape, s.params, xa) for t, s in va.terms.items()},
                              xb, {t: sample(s.shape, s.params, xb) for t, s in vb.terms.items()}, v.changed_terms, d.labels)
-        names.append(f"mf_{v.kind}_{v.name}.png")
-        write_bytes_atomic(out / names[-1], png_bytes(fig))
+        names.append(f"mf_{v.kind}_{slug(v.name)}.png")
+        _write_png(out / names[-1], png_bytes(fig))
     for s in [s for s in d.surfaces if s["max_abs"] > 0]:
         fig = figure_curve_difference(s["output"], s["inputs"], s["axes"], s["a"], s["b"], d.labels, s["unit"])
-        names.append(f"surface_{s['output']}.png")
-        write_bytes_atomic(out / names[-1], png_bytes(fig))
+        names.append(f"surface_{slug(s['output'])}.png")
+        _write_png(out / names[-1], png_bytes(fig))
     md = diff_markdown(d, names)
     write_text_atomic(out / "diff.md", md)
     write_text_atomic(out / "diff.html", html_report(md, out, f"{d.labels[0]} → {d.labels[1]}"))

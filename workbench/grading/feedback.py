@@ -1,32 +1,27 @@
 """What grading writes: per submission ``feedback.md``/``.html``/``.json`` and the path figures of the
-visible scenarios; for the class ``summary.csv`` and ``leaderboard.md``/``.html``. Every file is
-written atomically. Nothing written here names a hidden scenario, its file, seed or parameters,
-and no figure of a hidden scenario is drawn."""
+visible scenarios; for the class ``summary.csv`` (a row for every submission and every entry of
+the submission folders that was skipped, with its reason) and ``leaderboard.md``/``.html``. The
+files go through :class:`workbench.grading.output.GradeOutput`: all of them, or none. Nothing
+written here names a hidden scenario, its file, seed or parameters, and no figure of a hidden
+scenario is drawn."""
 
 from __future__ import annotations
 
 import csv
 import io
 import json
+import re
 from pathlib import Path
 from typing import Any
 
-from workbench.files import write_atomic, write_text_atomic
-from workbench.grading.submission import slug
+from workbench.grading.output import GradeOutput
+from workbench.outputs import slug
 
 _STATUS = {
     "valid": "graded", "invalid": "does not validate", "constraints": "breaks the exercise's constraints",
     "empty": "empty file", "binary": "binary file", "too_large": "file too large", "not_rulebase": "not a rule base",
-    "unreadable": "cannot be read", "link": "symbolic link",
+    "unreadable": "cannot be read", "link": "symbolic link", "not_regular": "not a regular file",
 }
-
-
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (a PNG, for instance)."""
-    def write(fh: Any) -> None:
-        fh.write(data)
-
-    write_atomic(path, write, mode="wb")
 
 
 def _cell(text: str) -> str:
@@ -38,6 +33,18 @@ def _cell(text: str) -> str:
     'a\\\\|b c'
     """
     return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _inline(text: str) -> str:
+    """Text a student chose (a file name) as literal Markdown: every punctuation mark escaped, so
+    no name can make a link or an image (which the HTML page would embed from disk).
+
+    Examples
+    --------
+    >>> _inline("![x](/etc/a.png).toml")
+    '\\\\!\\\\[x\\\\]\\\\(/etc/a\\\\.png\\\\)\\\\.toml'
+    """
+    return re.sub(r"([\\`*_{}\[\]()#+\-.!|<>~])", r"\\\1", text.replace("\n", " "))
 
 
 def _code(text: str) -> str:
@@ -129,8 +136,12 @@ def leaderboard_markdown(result: Any) -> str:
     for rank, g in enumerate(_ranked(result.graded), 1):
         marks = " | ".join("✓" if i.earned > 0 else "✗" for i in g.items)
         note = "" if g.submission.valid else f"{_STATUS[g.submission.status]} (see its feedback)"
-        link = f"[{_cell(g.submission.id)}](submissions/{where[g.submission.id]}/feedback.html)"
+        link = f"[{_inline(g.submission.id)}](submissions/{where[g.submission.id]}/feedback.html)"
         lines.append(f"| {rank} | {link} | {g.score:g} / {g.max_score:g} | {100 * g.score / g.max_score:.0f} | {marks} | {_cell(note)} |")
+    skipped = getattr(result, "skipped", [])
+    if skipped:
+        lines += ["", f"{len(skipped)} other entr{'y' if len(skipped) == 1 else 'ies'} of the submission folders "
+                      "were not graded (each is a row of summary.csv with its reason)."]
     return "\n".join(lines) + "\n"
 
 
@@ -158,6 +169,9 @@ def summary_csv(result: Any) -> str:
         w.writerow([rank, s.id, str(s.path), s.sha256, s.status, s.reason, f"{g.score:g}", f"{g.max_score:g}",
                     f"{100 * g.score / g.max_score:.1f}"] + [f"{i.earned:g}" for i in g.items]
                    + [values.get(c, "") for c in value_cols])
+    for skip in getattr(result, "skipped", []):   # not submissions: no rank, no score, only why
+        w.writerow(["", skip.id, str(skip.path), "", "skipped", skip.reason, "", "", ""] + [""] * len(extra)
+                   + [""] * len(value_cols))
     return buf.getvalue()
 
 
@@ -175,16 +189,15 @@ def teacher_csv(result: Any) -> str:
     return buf.getvalue()
 
 
-def write_all(result: Any, figures: bool = True, teacher: bool = False) -> list[Path]:
-    """Write every output of a graded class into ``result.out`` (with ``teacher``, also the
-    teacher-only ``teacher/values.csv``); returns the paths."""
+def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: bool = False) -> None:
+    """Stage every output of a graded class in ``output`` (with ``teacher``, also the teacher-only
+    ``teacher/values.csv``); :meth:`GradeOutput.commit` then puts them in place together."""
     from workbench.report.document import html_report
 
-    ex, out = result.exercise, result.out
-    written: list[Path] = []
+    ex = result.exercise
     where = folders(result)
     for g in result.graded:
-        folder = out / "submissions" / where[g.submission.id]
+        folder = f"submissions/{where[g.submission.id]}"
         drawn: list[tuple[str, str]] = []
         if figures and g.submission.valid:
             from workbench.report.grade_plots import path_png
@@ -192,22 +205,16 @@ def write_all(result: Any, figures: bool = True, teacher: bool = False) -> list[
             for name, run in g.runs.items():
                 if ex.is_hidden(name) or not run["ok"]:
                     continue
-                png = folder / f"path_{slug(name)}.png"
-                data = path_png(run["columns"], g.submission.id, name)
-                write_bytes_atomic(png, data)
-                drawn.append((name, png.name))
-                written.append(png)
+                png = f"path_{slug(name)}.png"
+                output.put(f"{folder}/{png}", path_png(run["columns"], g.submission.id, name))
+                drawn.append((name, png))
         md = feedback_markdown(g, ex, drawn)
-        for name, text in (("feedback.md", md), ("feedback.html", html_report(md, folder, f"Feedback: {g.submission.id}")),
-                           ("feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")):
-            write_text_atomic(folder / name, text)
-            written.append(folder / name)
+        output.put(f"{folder}/feedback.md", md)
+        output.put(f"{folder}/feedback.html", html_report(md, output.stage / folder, f"Feedback: {g.submission.id}"))
+        output.put(f"{folder}/feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")
     board = leaderboard_markdown(result)
-    for name, text in (("summary.csv", summary_csv(result)), ("leaderboard.md", board),
-                       ("leaderboard.html", html_report(board, out, f"Leaderboard: {ex.definition.exercise.title}"))):
-        write_text_atomic(out / name, text)
-        written.append(out / name)
+    output.put("summary.csv", summary_csv(result))
+    output.put("leaderboard.md", board)
+    output.put("leaderboard.html", html_report(board, output.stage, f"Leaderboard: {ex.definition.exercise.title}"))
     if teacher:
-        write_text_atomic(out / "teacher" / "values.csv", teacher_csv(result))
-        written.append(out / "teacher" / "values.csv")
-    return written
+        output.put("teacher/values.csv", teacher_csv(result))

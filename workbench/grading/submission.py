@@ -9,6 +9,7 @@ a file outside what was handed in. Every refusal has a status and a reason a stu
 from __future__ import annotations
 
 import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ from workbench.files import sha256_text
 from workbench.fuzzy.definition import RuleBase
 from workbench.outputs import slug
 
-__all__ = ["Submission", "collect", "read_submission", "constraint_problems", "slug"]
+__all__ = ["Skipped", "Submission", "collect", "collect_all", "read_submission", "constraint_problems", "slug"]
 
 #: File kinds a submission may be.
 SUFFIXES = (".toml", ".fis")
@@ -31,7 +32,8 @@ class Submission:
 
     ``status`` is ``"valid"`` (graded), or why it scores 0: ``"invalid"`` (does not validate),
     ``"constraints"`` (validates but breaks the exercise's constraints), ``"empty"``, ``"binary"``,
-    ``"too_large"``, ``"not_rulebase"`` (wrong kind of file), ``"unreadable"``, ``"link"``.
+    ``"too_large"``, ``"not_rulebase"`` (wrong kind of file), ``"unreadable"``, ``"link"``,
+    ``"not_regular"`` (a pipe, device or socket).
     """
 
     id: str
@@ -53,23 +55,64 @@ class Submission:
         return self
 
 
-def collect(paths: list[Path]) -> tuple[list[tuple[str, Path]], list[Problem]]:
+@dataclass(frozen=True)
+class Skipped:
+    """An entry of a submission folder that is not graded, and why (a row of ``summary.csv``)."""
+
+    id: str
+    path: Path
+    reason: str
+
+
+def _skip_reason(path: Path, name: str, is_dir: bool) -> str | None:
+    """Why an entry found in a submission folder is not a submission (None: it is one)."""
+    if name.startswith("."):
+        return f"hidden {'folder' if is_dir else 'file'} (the name starts with '.'): not looked at"
+    if path.is_symlink():
+        return "symbolic link to a folder: not followed" if is_dir else None   # a linked file is refused as 'link'
+    if is_dir:
+        return None
+    if path.suffix.lower() not in SUFFIXES:
+        return f"not a rule base ('{path.suffix or 'no extension'}'; a submission is a .toml or .fis file)"
+    return None
+
+
+def collect_all(paths: list[Path], exclude: Path | None = None) -> tuple[list[tuple[str, Path]], list[Skipped], list[Problem]]:
     """(id, path) of every submission under ``paths`` (files, or folders walked without following
-    links), and the problems of arguments that do not exist. Files in folders that are not
-    ``.toml``/``.fis`` are not submissions and are skipped; a file named directly is always graded."""
+    links), every entry of those folders that is skipped with its reason (hidden files and folders,
+    linked folders, folders that cannot be listed, files that are not ``.toml``/``.fis``, the
+    output folder ``exclude``), and the problems of arguments that do not exist. A file named
+    directly is always a submission."""
     found: list[tuple[str, Path]] = []
+    skipped: list[Skipped] = []
     problems: list[Problem] = []
+    out = exclude.resolve() if exclude is not None and exclude.exists() else None
     for arg in paths:
         if not arg.is_symlink() and not arg.exists():
             problems.append(Problem("argument SUBMISSION", "", f"'{arg}' not found"))
         elif arg.is_dir() and not arg.is_symlink():
-            for folder, dirs, files in os.walk(arg, followlinks=False):
-                dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+            def unlisted(exc: OSError, root: Path = arg) -> None:
+                where = Path(exc.filename) if exc.filename else root
+                rel = where.relative_to(root).as_posix() if where != root and where.is_relative_to(root) else str(where)
+                skipped.append(Skipped(rel, where, f"folder cannot be listed ({exc.strerror or exc})"))
+
+            for folder, dirs, files in os.walk(arg, followlinks=False, onerror=unlisted):
+                here = Path(folder)
+                for d in sorted(dirs):
+                    entry = here / d
+                    why = "the output folder of this grading (--out)" if out is not None and entry.resolve() == out \
+                        else _skip_reason(entry, d, True)
+                    if why:
+                        dirs.remove(d)
+                        skipped.append(Skipped(entry.relative_to(arg).as_posix() + "/", entry, why))
+                dirs.sort()
                 for name in sorted(files):
-                    p = Path(folder) / name
-                    if name.startswith(".") or (p.suffix.lower() not in SUFFIXES and not p.is_symlink()):
-                        continue
-                    found.append((p.relative_to(arg).as_posix(), p))
+                    entry = here / name
+                    why = _skip_reason(entry, name, False)
+                    if why:
+                        skipped.append(Skipped(entry.relative_to(arg).as_posix(), entry, why))
+                    else:
+                        found.append((entry.relative_to(arg).as_posix(), entry))
         else:
             found.append((arg.name, arg))
     ids: dict[str, int] = {}
@@ -78,7 +121,14 @@ def collect(paths: list[Path]) -> tuple[list[tuple[str, Path]], list[Problem]]:
         n = ids.get(sid, 0)
         ids[sid] = n + 1
         unique.append((sid if n == 0 else f"{sid} ({n + 1})", p))
-    return unique, problems
+    return unique, skipped, problems
+
+
+def collect(paths: list[Path]) -> tuple[list[tuple[str, Path]], list[Problem]]:
+    """(id, path) of every submission under ``paths`` and the problems of missing arguments (see
+    :func:`collect_all`, which also lists the skipped entries)."""
+    found, _, problems = collect_all(paths)
+    return found, problems
 
 
 def _read(sub: Submission, max_bytes: int) -> str | None:
@@ -91,15 +141,23 @@ def _read(sub: Submission, max_bytes: int) -> str | None:
         sub.refuse("not_rulebase", f"is a '{p.suffix or 'no extension'}' file; hand in a rule base as .toml or .fis")
         return None
     try:
-        size = p.stat().st_size
-        if size > max_bytes:
-            sub.refuse("too_large", f"is {size / 1024:.0f} KiB; a rule base for this exercise is at most "
-                                    f"{max_bytes / 1024:.0f} KiB")
+        if not stat.S_ISREG(p.stat().st_mode):
+            sub.refuse("not_regular", "is not a regular file (a pipe, device or socket); hand in the rule file itself")
             return None
-        with open(p, "rb") as fh:
+        # O_NONBLOCK: a file swapped for a pipe after the check above cannot block the open
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+        with os.fdopen(fd, "rb") as fh:
+            info = os.fstat(fh.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                sub.refuse("not_regular", "is not a regular file (a pipe, device or socket); hand in the rule file itself")
+                return None
+            if info.st_size > max_bytes:
+                sub.refuse("too_large", f"is {info.st_size / 1024:.0f} KiB; a rule base for this exercise is at most "
+                                        f"{max_bytes / 1024:.0f} KiB")
+                return None
             raw = fh.read(max_bytes + 1)
     except OSError as exc:
-        sub.refuse("unreadable", f"cannot be read ({exc.strerror})")
+        sub.refuse("unreadable", f"cannot be read ({exc.strerror or exc})")
         return None
     if len(raw) > max_bytes:
         sub.refuse("too_large", f"is larger than {max_bytes / 1024:.0f} KiB")
