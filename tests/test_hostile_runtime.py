@@ -567,3 +567,106 @@ def test_disk_full_while_grading_leaves_the_previous_outputs_and_names_the_file(
     assert "No space left on device; nothing was changed in" in info.value.strerror
     after = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert after == before          # no partial feedback, no staging folder, no lock left behind
+
+
+# ---------------------------------------------------------------- item 11: every QP failure is a failure
+def test_an_infeasible_margin_is_refused_with_located_lines_and_osqp_prints_nothing(tmp_path, cli):
+    """The attack: margin = 100 passed validation, OSQP printed 'ERROR in osqp_update_data_vec'
+    21 times, the robot never moved, qp_status read 1 and the run read status ok."""
+    r = cli("run", "scenarios/paper.toml", "-c", "mpc_qp", "--set", "mpc_qp.qp.margin=100.0", "-o", str(tmp_path / "run"))
+    assert r.returncode == 2 and "osqp" not in (r.stdout + r.stderr).lower().replace("osqp's", "")
+    assert r.stderr.splitlines() == [
+        "error: options of controller 'mpc_qp': mpc.qp.margin: must be below S_max = 0.5 m/s and Ω_max = 13 rad/s, got 100",
+        "error: options of controller 'mpc_qp': mpc.qp.margin: must be at most β_max·Ts/(2 + D/2) = 0.14717 so that "
+        "every QP of the run has a solution (docs/mpc.md), got 100"]
+    assert not (tmp_path / "run").exists()
+
+
+def _qp_context(margin: float, wheels=(0.0, 0.0), **qp):
+    from workbench.controllers import ControllerContext
+    from workbench.scenario import load_scenario
+
+    sc = load_scenario(ROOT / "scenarios" / "paper.toml").scenario
+    ref = sc.reference()
+    return ControllerContext(sc.robot, sc.simulation.ts, ref, {"qp.margin": margin, **{f"qp.{k}": v for k, v in qp.items()}},
+                             "test", wheels)
+
+
+def test_the_feasibility_condition_is_exact_against_osqp_itself():
+    """Independent truth: OSQP's own verdict on the first QP from the worst previous command
+    (at both limits at once) flips where m·(2 + D/2) = β_max·Ts says it does."""
+    import numpy as np
+
+    from workbench.mpc.qp import ACCEPTED, BoxQP, first_move_slack
+    from workbench.mpc.settings import QPSettings
+    from workbench.robot import RobotParams
+
+    rb, ts, h = RobotParams(), 0.1, 3
+    a, largest = 0.5 * rb.axle_length, rb.max_wheel_acceleration * ts / (2 + 0.5 * rb.axle_length)
+    prev_v, prev_w = rb.s_max, rb.omega_max                       # the corner of the real limits
+    wheels = (prev_v + a * prev_w, prev_v - a * prev_w)
+    for m, feasible in ((0.98 * largest, True), (1.02 * largest, False)):
+        assert (first_move_slack(wheels, rb, ts, m) >= 0) is feasible
+        qs = QPSettings(margin=m, max_iter=20000)
+        qp = BoxQP(h, rb.axle_length, qs)
+        vff, wff = np.full(h, prev_v), np.full(h, prev_w)           # feedforward at the corner: u = 0 is the command
+        centre = np.concatenate((vff, wff, np.diff(vff + a * wff, prepend=wheels[0]), np.diff(vff - a * wff, prepend=wheels[1])))
+        width = np.concatenate((np.full(h, rb.s_max - m), np.full(h, rb.omega_max - m),
+                                np.full(2 * h, rb.max_wheel_acceleration * ts - m)))
+        sol = qp.solve(np.eye(2 * h), np.zeros(2 * h), centre - width, centre + width)
+        assert (sol.status in ACCEPTED) is feasible, (m, sol.text)
+
+
+def test_initial_wheel_speeds_no_qp_can_leave_are_refused_at_build():
+    from workbench.controllers import build
+
+    with pytest.raises(InputError, match=r"test: initial.wheel_speeds \(of the scenario\): wheel speeds \(30, 30\) m/s"):
+        build("mpc_qp", _qp_context(1e-4, (30.0, 30.0)))
+    build("mpc_qp", _qp_context(1e-4, (0.55, 0.55)))     # just above S_max, but back within one step: accepted
+    with pytest.raises(InputError, match="must be at least OSQP's tolerance"):
+        build("mpc_qp", _qp_context(0.0))
+
+
+def test_a_qp_osqp_does_not_solve_fails_the_run_and_its_row(tmp_path):
+    """Every solver failure is a failure: the sweep row is status failed with OSQP's status, and
+    no command is ever taken from an unsolved problem."""
+    from workbench.sweep.engine import run_sweep
+
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["mpc_qp"]\n'
+                           '[set]\n"scenario.simulation.duration" = 1.0\n[[axes]]\nlocation = "controllers.mpc_qp.qp.max_iter"\n'
+                           "values = [4000, 1]\n")
+    s = run_sweep(spec, tmp_path / "out", workers=1)
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv").set_index("controllers.mpc_qp.qp.max_iter")
+    assert (s.ok, s.failed) == (1, 1)
+    assert runs.loc[1, "status"] == "failed"
+    assert runs.loc[1, "error"].startswith("SimulationError: mpc_qp: OSQP did not solve the QP at step 0 (t = 0 s): "
+                                           "maximum iterations reached")
+    assert runs.loc[4000, "status"] == "ok"
+
+
+def test_a_sweep_axis_value_that_makes_the_qp_infeasible_is_located_before_anything_runs(tmp_path):
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["mpc_qp"]\n'
+                           '[[axes]]\nlocation = "controllers.mpc_qp.qp.margin"\nvalues = [1e-4, 100.0]\n')
+    with pytest.raises(InputError) as info:
+        plan(read_spec(spec))
+    assert {p.location for p in info.value.problems} == {"axes[0].values[1]"}
+    assert all("mpc.qp.margin" in p.message for p in info.value.problems)
+
+
+def test_control_optimal_reports_a_failed_solve_instead_of_returning_its_inputs(monkeypatch):
+    import control.optimal as opt
+    import numpy as np
+
+    from workbench.errors import SimulationError
+    from workbench.mpc import optimal
+
+    class Failed:
+        success, message, inputs = False, "Iteration limit reached", np.zeros((2, 5))
+
+    monkeypatch.setattr(opt, "solve_ocp", lambda *a, **k: Failed())
+    eye = np.stack([np.eye(3)] * 4)
+    with pytest.raises(SimulationError, match="did not solve the horizon problem: Iteration limit reached"):
+        optimal.solve_optimal(eye, np.zeros((4, 3, 2)), np.eye(3), np.eye(2), np.eye(3) * 0.5, np.zeros(3), 0.1)

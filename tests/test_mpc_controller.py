@@ -179,7 +179,7 @@ def test_qp_equals_closed_form_when_no_limit_is_active() -> None:
 def test_qp_diagnostics_are_recorded(runs) -> None:  # type: ignore[no-untyped-def]
     """Per-step solver status and iterations are diagnostics columns."""
     d = runs[("paper", "mpc_qp")].diagnostics
-    assert set(d) == {"u1", "u2", "qp_status", "qp_iterations", "qp_fallback"}
+    assert set(d) == {"u1", "u2", "qp_status", "qp_iterations"}
     assert (d["qp_iterations"] > 0).all()
 
 

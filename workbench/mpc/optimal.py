@@ -16,6 +16,8 @@ import control
 import control.optimal as opt
 import numpy as np
 
+from workbench.errors import SimulationError
+
 
 def optimal_problem(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, a_r: np.ndarray,
                     ts: float) -> tuple[Any, Any, Any, np.ndarray]:
@@ -41,9 +43,13 @@ def optimal_problem(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, 
 
 def solve_optimal(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, a_r: np.ndarray, e: np.ndarray,
                   ts: float, ftol: float = 1e-14) -> np.ndarray:
-    """U* (h, 2) minimising the horizon cost from e(k), by ``control.optimal.solve_ocp`` (SLSQP)."""
+    """U* (h, 2) minimising the horizon cost from e(k), by ``control.optimal.solve_ocp`` (SLSQP);
+    :class:`~workbench.errors.SimulationError` if the optimiser reports no success (its inputs are
+    then not a solution and must not stand in for one)."""
     sys, stage, terminal, timepts = optimal_problem(a, b, q, r, a_r, ts)
     x0 = np.concatenate((e, e, [0.0]))
     res = opt.solve_ocp(sys, timepts, x0, stage, terminal_cost=terminal, initial_guess=np.zeros((2, len(timepts))),
                         minimize_method="SLSQP", minimize_options={"ftol": ftol, "maxiter": 2000}, print_summary=False)
+    if not res.success:
+        raise SimulationError(f"control.optimal.solve_ocp did not solve the horizon problem: {res.message}")
     return np.asarray(res.inputs, dtype=float)[:, :-1].T

@@ -1,39 +1,53 @@
-"""Constrained Klančar–Škrjanc MPC (not in the paper): actuator limits inside the optimisation.
+"""The QP of the constrained Klančar–Škrjanc MPC (not in the paper): constraints, when it has a
+solution, and OSQP behind one small class whose every failure is reported, never hidden.
 
-Same prediction and cost as :mod:`workbench.mpc.closed_form`; the decision vector is
-U = (u1, u2) over the horizon, with the command v_j = v_ff,j − u1_j, ω_j = ω_ff,j − u2_j and the
-wheel-centre speeds s_R,L = v ± ω·D/2 (Eq. 5). For every j = 0 … h−1:
+Decision vector U = (u1, u2) over the horizon, with the command v_j = v_ff,j − u1_j,
+ω_j = ω_ff,j − u2_j and the wheel-centre speeds s_R,L = v ± a·ω, a = D/2 (Eq. 5). For every
+j = 0 … h−1, with every bound tightened by the margin m (``qp.margin``) so the solver's tolerance
+never shows as a violation of the robot's real limits:
 
-- |v_j| ≤ S_max and |ω_j| ≤ Ω_max (what Eq. 9 would otherwise enforce afterwards);
-- |s_R,j − s_R,j−1| ≤ β_max·Ts and the same for s_L (Eq. 10), s_{−1} being the wheel speeds of
-  the previous command (the controller's own; it never leaves the feasible set).
+- |v_j| ≤ V = S_max − m and |ω_j| ≤ W = Ω_max − m (what Eq. 9 would otherwise enforce afterwards);
+- |s_R,j − s_R,j−1| ≤ d = β_max·Ts − m and the same for s_L (Eq. 10), s_{−1} being the previous
+  wheel speeds p = (p_R, p_L).
 
-For j = 0 the feedforward is exact (v_ff = v_r cos e3 …); for j ≥ 1 it is taken at e3 = 0 (the
-linearisation the prediction already makes). All bounds are tightened by ``qp.margin`` so the
-solver's tolerance never shows as a violation. The QP
-min ½ Uᵀ (2H) U − (2c)ᵀ U  s.t.  l ≤ A U ≤ u  (H, c from :func:`hessian_and_gradient`) is set up
-once in OSQP (fixed sparsity pattern) and updated and warm-started every step with the previous
-solution shifted by one sample. Status and iterations go into the diagnostics; if OSQP does not
-report "solved", the closed-form command passed through Eqs. 9–10 is applied instead and
-``qp_fallback`` is 1.
+When the QP has a solution (derivation in ``docs/mpc.md``): in u = s_R + s_L = 2v and
+w = s_R − s_L = 2aω the speed box is the rectangle |u| ≤ 2V, |w| ≤ 2aW and the wheel-change
+square around p is the diamond |u − u_p| + |w − w_p| ≤ 2d, so the first move exists exactly when
+the L1 distance from p to the rectangle is at most 2d:
+
+    max(0, |v_p| − V) + a·max(0, |ω_p| − W) ≤ d,
+
+and the later moves exist then too (each may repeat the one before). The controller's own
+commands always satisfy |v| ≤ S_max and |ω| ≤ Ω_max, so every QP of a run is feasible when
+
+    V > 0, W > 0, m·(2 + a) ≤ β_max·Ts       (the margin condition)
+
+and the run's initial wheel speeds satisfy the condition above. :func:`feasibility_problems`
+checks both when the controller is built (a located error, never a run that silently does
+nothing), and that m is at least OSQP's own tolerance on a constraint,
+eps_abs + eps_rel·max(S_max, Ω_max, β_max·Ts), so a solved QP also keeps the real limits.
+
+:class:`BoxQP` is set up once (fixed sparsity pattern) and updated and warm-started every step.
+It checks the data before OSQP sees it (finite, lower bounds below upper ones: OSQP would print
+a validation error to the terminal, keep the previous problem and report its old status), runs
+with OSQP's printing off, and returns OSQP's status; the controller treats anything but a
+solution inside the limits as a failure of the run, located at its step.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import osqp
 import scipy.sparse as sparse
 
-from workbench.controllers.mpc import MPC
-from workbench.limits import apply_limits
-from workbench.mpc.closed_form import hessian_and_gradient
-from workbench.mpc.settings import MPCSettings
-from workbench.robot import Pose, RobotParams
-from workbench.tracking import tracking_error
-from workbench.trajectory import Reference, RefPoint
+from workbench.errors import Problem
+from workbench.mpc.settings import QPSettings
+from workbench.robot import RobotParams
 
-#: OSQP status values accepted as a solution (1 solved, 2 solved inaccurate).
-ACCEPTED = (1, 2)
+#: OSQP statuses accepted as a solution (the solution is also checked against the robot's limits).
+ACCEPTED = (int(osqp.SolverStatus.OSQP_SOLVED), int(osqp.SolverStatus.OSQP_SOLVED_INACCURATE))
 
 
 def dense_upper_csc(n: int) -> tuple[sparse.csc_matrix, np.ndarray, np.ndarray]:
@@ -73,86 +87,89 @@ def constraint_matrix(h: int, axle_length: float) -> sparse.csc_matrix:
     return sparse.csc_matrix(a)
 
 
-class ConstrainedMPC(MPC):
-    """MPC with |v| ≤ S_max, |ω| ≤ Ω_max and the wheel-acceleration limit inside an OSQP QP."""
+def first_move_slack(wheels: tuple[float, float], robot: RobotParams, ts: float, margin: float) -> float:
+    """d − [max(0, |v_p| − V) + a·max(0, |ω_p| − W)] [m/s]: ≥ 0 exactly when a first move from the
+    wheel speeds ``wheels`` = (s_R, s_L) [m/s] exists (module docstring).
 
-    name = "mpc_qp"
-    diagnostic_names: tuple[str, ...] = ("u1", "u2", "qp_status", "qp_iterations", "qp_fallback")
+    Examples
+    --------
+    >>> rb = RobotParams()                     # S_max 0.5 m/s, Ω_max 13 rad/s, β_max 3 m/s², D = 1/13 m
+    >>> round(first_move_slack((0.0, 0.0), rb, 0.1, 1e-4), 6)        # at rest: d = 0.3 − 1e-4
+    0.2999
+    >>> first_move_slack((30.0, 30.0), rb, 0.1, 1e-4) < 0           # 30 m/s: v is 29.5 m/s too fast
+    True
+    """
+    a = 0.5 * robot.axle_length
+    v, w = 0.5 * (wheels[0] + wheels[1]), (wheels[0] - wheels[1]) / robot.axle_length
+    excess = max(0.0, abs(v) - (robot.s_max - margin)) + a * max(0.0, abs(w) - (robot.omega_max - margin))
+    return robot.max_wheel_acceleration * ts - margin - excess
 
-    def __init__(self, settings: MPCSettings, reference: Reference, ts: float, robot: RobotParams,
-                 hashes: dict[str, str] | None = None, initial_wheel_speeds: tuple[float, float] = (0.0, 0.0)):
-        super().__init__(settings, reference, ts, hashes)
-        qs = settings.qp
-        self._start = tuple(qs.initial_wheel_speeds) if qs.initial_wheel_speeds is not None else tuple(initial_wheel_speeds)
-        self.robot = robot
-        self.params.update({"s_max": robot.s_max, "omega_max": robot.omega_max,
-                            "max_wheel_acceleration": robot.max_wheel_acceleration, "axle_length": robot.axle_length})
-        h = self._h
-        self._half = 0.5 * robot.axle_length
-        self._v_lim = robot.s_max - qs.margin
-        self._w_lim = robot.omega_max - qs.margin
-        self._dmax = robot.max_wheel_acceleration * ts
-        self._d_lim = self._dmax - qs.margin
-        pattern, self._rows, self._cols = dense_upper_csc(2 * h)
+
+def feasibility_problems(qs: QPSettings, robot: RobotParams, ts: float, start: tuple[float, float],
+                         source: str, start_key: str) -> list[Problem]:
+    """Why some QP of a run with these settings could have no solution (module docstring), each
+    located in ``source``; ``start_key`` names where the initial wheel speeds ``start`` come from."""
+    m, a, d = qs.margin, 0.5 * robot.axle_length, robot.max_wheel_acceleration * ts
+    out = []
+    if m >= robot.s_max or m >= robot.omega_max:
+        out.append(Problem(source, "mpc.qp.margin", f"must be below S_max = {robot.s_max:.6g} m/s and Ω_max = "
+                                                    f"{robot.omega_max:.6g} rad/s, got {m:g}"))
+    largest = d / (2.0 + a)
+    if m > largest:
+        out.append(Problem(source, "mpc.qp.margin", f"must be at most β_max·Ts/(2 + D/2) = {largest:.6g} so that every QP "
+                                                    f"of the run has a solution (docs/mpc.md), got {m:g}"))
+    tolerance = qs.eps_abs + qs.eps_rel * max(robot.s_max, robot.omega_max, d)
+    if m < tolerance:
+        out.append(Problem(source, "mpc.qp.margin", f"must be at least OSQP's tolerance eps_abs + eps_rel·max(S_max, Ω_max, "
+                                                    f"β_max·Ts) = {tolerance:.3g}, so solutions keep the robot's limits; "
+                                                    f"got {m:g}"))
+    if not out and first_move_slack(start, robot, ts, m) < 0:
+        v, w = 0.5 * (start[0] + start[1]), (start[0] - start[1]) / robot.axle_length
+        out.append(Problem(source, start_key, f"wheel speeds ({start[0]:g}, {start[1]:g}) m/s (v = {v:.6g} m/s, "
+                                              f"ω = {w:.6g} rad/s) are too far outside |v| ≤ {robot.s_max:g} m/s, "
+                                              f"|ω| ≤ {robot.omega_max:.6g} rad/s to get back within one step of "
+                                              f"β_max·Ts = {d:.6g} m/s: the first QP has no solution"))
+    return out
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One solve: the decision vector (None if none), OSQP's status value and text, iterations."""
+
+    x: np.ndarray | None
+    status: int
+    text: str
+    iterations: int
+
+    @property
+    def solved(self) -> bool:
+        return self.x is not None and self.status in ACCEPTED
+
+
+class BoxQP:
+    """min ½ Uᵀ P U + qᵀ U  s.t.  l ≤ A U ≤ u, set up once in OSQP, updated every step."""
+
+    def __init__(self, h: int, axle_length: float, qs: QPSettings):
+        self.n = 2 * h
+        pattern, self._rows, self._cols = dense_upper_csc(self.n)
         self._solver = osqp.OSQP()
-        self._solver.setup(pattern, np.zeros(2 * h), constraint_matrix(h, robot.axle_length),
-                           -np.ones(4 * h), np.ones(4 * h), eps_abs=qs.eps_abs, eps_rel=qs.eps_rel,
-                           max_iter=qs.max_iter, polishing=qs.polish, warm_starting=qs.warm_start, verbose=False)
-        self.reset()
+        self._solver.setup(pattern, np.zeros(self.n), constraint_matrix(h, axle_length), -np.ones(4 * h),
+                           np.ones(4 * h), eps_abs=qs.eps_abs, eps_rel=qs.eps_rel, max_iter=qs.max_iter,
+                           polishing=qs.polish, warm_starting=qs.warm_start, verbose=False)
 
-    def reset(self) -> None:
-        """Back to the initial wheel speeds; no warm start."""
-        self.diagnostics = {}
-        self._prev = self._start
-        self._last: np.ndarray | None = None
-
-    def _bounds(self, k: int, v0: float, w0: float) -> tuple[np.ndarray, np.ndarray]:
-        h, n = self._h, len(self._v)
-        idx = np.minimum(np.arange(k, k + h), n - 1)
-        vff, wff = self._v[idx].copy(), self._w[idx].copy()
-        vff[0], wff[0] = v0, w0
-        a_r = vff + self._half * wff                 # wheel speeds at u = 0
-        a_l = vff - self._half * wff
-        d_r = np.diff(a_r, prepend=self._prev[0])
-        d_l = np.diff(a_l, prepend=self._prev[1])
-        centre = np.concatenate((vff, wff, d_r, d_l))
-        width = np.concatenate((np.full(h, self._v_lim), np.full(h, self._w_lim), np.full(2 * h, self._d_lim)))
-        return centre - width, centre + width
-
-    def step(self, t: float, state: Pose, reference: RefPoint) -> tuple[float, float]:
-        """Command (v [m/s], ω [rad/s]) from the constrained first move."""
-        k = reference.k
-        e1, e2, e3, _, _ = tracking_error(state.x, state.y, state.theta, reference.x, reference.y, reference.theta)
-        e = np.array((e1, e2, e3))
-        v0, w0 = self._ff(reference.v, reference.omega, e3)
-        a, b = self.model(k)
-        hess, grad = hessian_and_gradient(a, b, self._q, self._r, self._f_r, e)
-        low, up = self._bounds(k, v0, w0)
-        self._solver.update(Px=2.0 * hess[self._rows, self._cols], q=-2.0 * grad, l=low, u=up)
-        if self._last is not None and self.settings.qp.warm_start:
-            self._solver.warm_start(x=np.concatenate((self._last[2:], self._last[-2:])))
+    def solve(self, p: np.ndarray, q: np.ndarray, low: np.ndarray, up: np.ndarray,
+              warm: np.ndarray | None = None) -> Solution:
+        """Solve with Hessian ``p`` (dense, symmetric), gradient ``q`` and bounds; invalid data is a
+        failed :class:`Solution` (OSQP never sees it)."""
+        px = p[self._rows, self._cols]
+        if not (np.isfinite(px).all() and np.isfinite(q).all() and np.isfinite(low).all() and np.isfinite(up).all()):
+            return Solution(None, 0, "not run: the QP data are not finite", 0)
+        if (low > up).any():
+            return Solution(None, 0, "not run: a lower bound is above its upper bound", 0)
+        self._solver.update(Px=px, q=q, l=low, u=up)
+        if warm is not None:
+            self._solver.warm_start(x=warm)
         res = self._solver.solve(raise_error=False)
-        status, fallback = int(res.info.status_val), 0.0
-        if status in ACCEPTED:
-            self._last = np.asarray(res.x, dtype=float)
-            v, w = v0 - float(self._last[0]), w0 - float(self._last[1])
-            if not self._feasible(v, w):
-                v, w, fallback = *self._limited(v, w), 1.0
-        else:
-            self._last = None
-            u = np.linalg.solve(hess, grad)
-            v, w, fallback = *self._limited(v0 - float(u[0]), w0 - float(u[1])), 1.0
-        self._prev = (v + self._half * w, v - self._half * w)
-        self.diagnostics = {"u1": v0 - v, "u2": w0 - w, "qp_status": float(status),
-                            "qp_iterations": float(res.info.iter), "qp_fallback": fallback}
-        return v, w
-
-    def _feasible(self, v: float, w: float) -> bool:
-        r, l = v + self._half * w, v - self._half * w
-        return (abs(v) <= self.robot.s_max and abs(w) <= self.robot.omega_max
-                and abs(r - self._prev[0]) <= self._dmax and abs(l - self._prev[1]) <= self._dmax)
-
-    def _limited(self, v: float, w: float) -> tuple[float, float]:
-        lim = apply_limits(v, w, self._prev[0], self._prev[1], self.robot.s_max, self.robot.omega_max,
-                           self._d_lim, self.robot.axle_length)
-        return lim.v, lim.omega
+        status = int(res.info.status_val)
+        x = np.asarray(res.x, dtype=float) if status in ACCEPTED else None
+        return Solution(x, status, str(res.info.status), int(res.info.iter))

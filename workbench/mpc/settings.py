@@ -90,7 +90,10 @@ class QPSettings(Definition):
     max_iter: int = Field(default=4000, ge=1, description="OSQP iteration limit")
     polish: bool = Field(default=False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
     warm_start: bool = Field(default=True, description="start each solve from the previous solution shifted by one sample")
-    margin: float = Field(default=1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance")
+    margin: float = Field(default=1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance; "
+                                                          "checked against the robot when mpc_qp is built: at least "
+                                                          "eps_abs + eps_rel·max(S_max, Ω_max, β_max·Ts), at most "
+                                                          "β_max·Ts/(2 + D/2) (workbench.mpc.qp)")
     initial_wheel_speeds: list[float] | None = Field(default=None, min_length=2, max_length=2,
                                                      description="wheel-centre speeds (right, left) [m/s] before the first step; "
                                                                  "default: the scenario's initial.wheel_speeds")

@@ -154,6 +154,13 @@ class _Applier:
             if path[-1] == "scale" and len(path) == 5 and path[2] in ("inputs", "outputs"):
                 return loc.check_path(data, path[2:-1], "rulebase")
             return loc.check_path(data, path[2:], "rulebase")
+        if any(isinstance(part, int) for part in path[1:]):   # an item of a list option: the list must be there
+            base = self.spec.spec.options.get(name, {})
+            key = _option_key(path[1:])
+            if key not in base:
+                return (f"unknown location '{location}': set the whole option '{key}' in [options.{name}] to sweep "
+                        "one of its items")
+            return loc.check_path({key: base[key]}, [key, *path[1 + key.count(".") + 1:]], f"options.{name}")
         return None
 
     def apply(self, assignments: list[tuple[str, Any]], dist_seed: int | None
@@ -178,7 +185,11 @@ class _Applier:
             elif len(path) > 2 and path[1] == "rulebase":
                 edits[str(path[0])].append((path[2:], value))
             else:
-                options[str(path[0])] = loc.set_path(options[str(path[0])], path[1:], value)
+                rest = path[1:]
+                key = _option_key(rest)   # controllers.mpc.qp.max_iter sets the option "qp.max_iter", as --set does
+                tail = rest[key.count(".") + 1:]
+                options[str(path[0])] = dict(options[str(path[0])], **{key: loc.set_path(options[str(path[0])][key], tail, value)
+                                                                       if tail else value})
         if dist_seed is not None and data.get("disturbance") is not None:
             data = dict(data, disturbance=dict(data["disturbance"], seed=dist_seed))
         sc = validate(Scenario, data, self.source)
@@ -193,6 +204,22 @@ class _Applier:
             if edits[c]:
                 files[c]["rulebase"] = rulebase_variant(self.files[c]["rulebase"], edits[c], self.source)[0]
         return sc.model_dump(mode="json"), options, files
+
+
+def _option_key(path: list[str | int]) -> str:
+    """The option a location names below its controller: the dotted keys before any list index.
+
+    Examples
+    --------
+    >>> _option_key(["qp", "max_iter"]), _option_key(["q", 1, 1]), _option_key(["kx"])
+    ('qp.max_iter', 'q', 'kx')
+    """
+    keys = []
+    for part in path:
+        if isinstance(part, int):
+            break
+        keys.append(part)
+    return ".".join(keys)
 
 
 def _applies(location: str, controller: str) -> bool:
