@@ -670,3 +670,99 @@ def test_control_optimal_reports_a_failed_solve_instead_of_returning_its_inputs(
     eye = np.stack([np.eye(3)] * 4)
     with pytest.raises(SimulationError, match="did not solve the horizon problem: Iteration limit reached"):
         optimal.solve_optimal(eye, np.zeros((4, 3, 2)), np.eye(3), np.eye(2), np.eye(3) * 0.5, np.zeros(3), 0.1)
+
+
+# ---------------------------------------------------------------- item 10: report staging folders
+REPORT = """
+[report]
+name = "small"
+title = "Small"
+scenarios = ["line.toml"]
+figures = ["paths", "errors"]
+[[controllers]]
+type = "kanayama"
+"""
+LINE = """
+[trajectory]
+name = "line"
+speed = 0.2
+[simulation]
+ts = 0.1
+duration = 60.0
+[initial]
+pose = [0.0, -0.2, 0.0]
+"""
+
+
+def _report_spec(folder: Path) -> Path:
+    (folder / "line.toml").write_text(LINE, encoding="utf-8")
+    (folder / "small.toml").write_text(REPORT, encoding="utf-8")
+    return folder / "small.toml"
+
+
+def test_a_report_killed_with_minus_9_leaves_a_staging_folder_the_next_report_removes(tmp_path):
+    """The attack: a report killed with -9 left its .NAME.xxxx temp folder behind for good."""
+    from workbench.report.build import build_report
+
+    spec, out = _report_spec(tmp_path), tmp_path / "rep"
+    code = ("import sys, time\nfrom pathlib import Path\nfrom workbench.report import build as b\n"
+            "real = b.write_report\n"
+            "def slow(folder, *a, **k):\n    print('staging', folder, flush=True)\n    time.sleep(120)\n"
+            "b.write_report = slow\nb.build_report(sys.argv[1], sys.argv[2])\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(spec), str(out)], stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        assert line.startswith("staging "), line
+        left = Path(line.split(" ", 1)[1].strip())
+        assert left.is_dir() and left.name.startswith(f".rep.tmp-{proc.pid}-")
+    finally:
+        proc.kill()
+        proc.wait()
+    assert left.exists()                                   # what kill -9 leaves
+    old_style = tmp_path / ".rep.abcd1234"                 # an older version's folder, untouched for two hours
+    old_style.mkdir()
+    os.utime(old_style, (time.time() - 7200, time.time() - 7200))
+    recent = tmp_path / ".rep.wxyz5678"                    # maybe another report running now: kept
+    recent.mkdir()
+    other = tmp_path / ".rep-notes"                        # not ours at all: kept
+    other.mkdir()
+    build_report(spec, out)
+    assert not left.exists() and not old_style.exists() and recent.exists() and other.exists()
+
+
+def test_report_folders_get_the_umask_not_0700(tmp_path):
+    """The attack: report folders were created with mode 0700."""
+    from workbench.report.build import build_report
+
+    old = os.umask(0o022)
+    try:
+        build_report(_report_spec(tmp_path), tmp_path / "rep")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "rep").stat().st_mode) == 0o755
+
+
+def test_a_tampered_or_escaping_artifact_of_the_previous_report_is_drawn_again(tmp_path):
+    """The report trusts its previous folder for unchanged figures only when their bytes still
+    have the recorded hash and their names stay inside the report."""
+    from workbench.report.build import build_report
+
+    spec, out = _report_spec(tmp_path), tmp_path / "rep"
+    build_report(spec, out)
+    man = json.loads((out / "manifest.json").read_text())
+    name, art = next((n, a) for n, a in man["artifacts"].items() if any(f.endswith(".png") for f in a["files"]))
+    png = next(f for f in art["files"] if f.endswith(".png"))
+    original = (out / png).read_bytes()
+    (out / png).write_bytes(b"\x89PNG tampered")
+    again = build_report(spec, out)
+    assert (out / png).read_bytes() == original            # drawn again, not copied
+    man = json.loads((out / "manifest.json").read_text())
+    secret = tmp_path / "secret.png"
+    secret.write_bytes(b"secret")
+    man["artifacts"][name]["files"] = [str(secret)]
+    man["artifacts"][name]["sha256"] = {str(secret): sha256_text(b"secret")}
+    (out / "manifest.json").write_text(json.dumps(man))
+    build_report(spec, out)
+    assert not any(p.read_bytes() == b"secret" for p in out.rglob("*") if p.is_file())
+    assert again.files

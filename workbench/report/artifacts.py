@@ -1,29 +1,81 @@
-"""Reuse of report artifacts (figures, per-run tables) whose inputs did not change.
+"""Reuse of report artifacts (figures, per-run tables) whose inputs did not change, and the
+staging folder a report is written into.
 
 Each artifact is a set of files made by one drawing call and keyed by the hash of what it shows
 (the run keys behind it, a rule base's hash, the workbench version). When the previous report in
-the output folder holds the same key, its files are copied instead of drawn again; the keys are
-recorded in ``manifest.json`` under ``artifacts``.
+the output folder holds the same key, its files are copied instead of drawn again; the keys and
+the SHA-256 of every file are recorded in ``manifest.json`` under ``artifacts``. The previous
+report is not trusted for more than that: a file is reused only if its name is a plain relative
+path inside the report, it is a regular file (not a link), and its bytes still have the recorded
+hash; anything else is drawn again.
+
+A report is written into a staging folder beside its output (:func:`staging`), named after the
+process that writes it, with the ordinary permissions of an output folder (the umask's, not
+``mkdtemp``'s 0700). Staging folders of reports that were killed (``kill -9``) are removed by the
+next report into the same place (:func:`workbench.outputs.clean_stale`: a dead process on this
+host, or untouched for an hour).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import shutil
 from pathlib import Path
 from typing import Any, Callable
 
 import workbench
 from workbench.files import sha256_text
+from workbench.outputs import clean_stale
+from workbench.outputs import staging as _staging
+
+#: Staging folders of earlier versions (``mkdtemp``'s eight characters) and left-over old reports.
+_LEGACY = r"[a-z0-9_]{8}|old-[0-9]+"
+
+
+def staging(out: Path) -> Path:
+    """A new staging folder for the report ``out`` (see the module docstring); stale ones of killed
+    reports into ``out`` are removed first."""
+    clean_stale(out.parent, f".{out.name}.", _LEGACY)
+    return _staging(out.parent, f".{out.name}.")
+
+
+def _plain(name: Any) -> bool:
+    """Whether ``name`` is a relative path that stays inside the report folder."""
+    if not isinstance(name, str) or not name or "\\" in name or "\x00" in name:
+        return False
+    p = Path(name)
+    return not p.is_absolute() and ".." not in p.parts
 
 
 def previous_keys(out: Path) -> dict[str, dict[str, Any]]:
-    """Artifacts (key and files) of the report already in ``out`` (none if absent or unreadable)."""
+    """Artifacts (key, files and their hashes) of the report already in ``out`` (none if absent or
+    unreadable; entries that do not name plain files with hashes are left out)."""
     try:
         found = json.loads((out / "manifest.json").read_text(encoding="utf-8")).get("artifacts", {})
     except (OSError, ValueError, AttributeError):
         return {}
-    return {k: v for k, v in found.items() if isinstance(v, dict) and "key" in v and "files" in v}
+    if not isinstance(found, dict):
+        return {}
+    good = {}
+    for name, v in found.items():
+        if not (isinstance(v, dict) and isinstance(v.get("key"), str) and isinstance(v.get("files"), list)
+                and isinstance(v.get("sha256"), dict)):
+            continue
+        if all(_plain(f) and isinstance(v["sha256"].get(f), str) for f in v["files"]):
+            good[name] = v
+    return good
+
+
+def _verified(folder: Path, name: str, digest: str) -> bytes | None:
+    """The bytes of ``folder/name`` if it is a regular file (not a link) with SHA-256 ``digest``."""
+    path = folder / name
+    try:
+        if path.is_symlink() or not path.is_file() or any(p.is_symlink() for p in path.parents if folder in p.parents):
+            return None
+        data = path.read_bytes()
+    except OSError:
+        return None
+    return data if hashlib.sha256(data).hexdigest() == digest else None
 
 
 class Artifacts:
@@ -41,18 +93,29 @@ class Artifacts:
         """Key of an artifact from what determines it (plus the workbench version)."""
         return sha256_text(json.dumps([workbench.__version__, *parts], sort_keys=True, default=str))[:20]
 
+    def _copy(self, old: dict[str, Any]) -> bool:
+        """Copy the previous report's files of one artifact if every one of them is verified."""
+        if self.previous is None:
+            return False
+        data = {f: _verified(self.previous, f, old["sha256"][f]) for f in old["files"]}
+        if any(v is None for v in data.values()):
+            return False
+        for f, content in data.items():
+            target = self.folder / f
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(content)   # type: ignore[arg-type]
+        return True
+
     def make(self, name: str, key: str, draw: Callable[[], list[str]]) -> list[str]:
-        """The files of artifact ``name``: copied from the previous report if it had ``key`` there,
-        else written by ``draw()`` (which returns their paths relative to the report)."""
+        """The files of artifact ``name``: copied from the previous report if it had ``key`` there
+        and its files are unchanged, else written by ``draw()`` (which returns their paths
+        relative to the report)."""
         old = self.old.get(name)
-        if self.previous is not None and old is not None and old["key"] == key \
-                and all((self.previous / f).is_file() for f in old["files"]):
-            for f in old["files"]:
-                (self.folder / f).parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(self.previous / f, self.folder / f)
+        if old is not None and old["key"] == key and self._copy(old):
             self.reused.append(name)
             files = list(old["files"])
         else:
             files = list(draw())
-        self.made[name] = {"key": key, "files": files}
+        self.made[name] = {"key": key, "files": files,
+                           "sha256": {f: hashlib.sha256((self.folder / f).read_bytes()).hexdigest() for f in files}}
         return files

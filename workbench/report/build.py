@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,8 +45,9 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     the_plan = runs_mod.plan(spec, out)
     planned = the_plan.runs
     runs_df, steps_df = runs_mod.execute(the_plan, progress)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    from workbench.report.artifacts import staging
+
+    tmp = staging(out)   # named after this process; stale ones of killed reports are removed
     try:
         files = write_report(tmp, spec, planned, runs_df, steps_df, progress, out if out.is_dir() else None)
         _swap(tmp, out)
