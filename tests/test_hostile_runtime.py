@@ -766,3 +766,49 @@ def test_a_tampered_or_escaping_artifact_of_the_previous_report_is_drawn_again(t
     build_report(spec, out)
     assert not any(p.read_bytes() == b"secret" for p in out.rglob("*") if p.is_file())
     assert again.files
+
+
+# ---------------------------------------------------------------- the same classes elsewhere
+def test_a_scheduler_without_workers_is_refused_and_a_cluster_that_loses_them_stops(monkeypatch):
+    """Tasks sent to a cluster with no worker would wait forever."""
+    from distributed import Client, LocalCluster
+
+    from workbench.errors import SimulationError
+    from workbench.sweep import engine
+    from workbench.sweep.plan import Task
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None, protocol="tcp") as cluster:
+        with pytest.raises(InputError, match="has no workers; start some"):
+            engine.run_tasks([], scheduler=cluster.scheduler_address)
+        monkeypatch.setattr(engine, "NO_WORKERS_S", 0.5)
+        task = Task("0123456789abcdef", 0, 0, "kanayama", {}, {}, {}, {}, "", "")
+        with Client(cluster) as client:
+            with pytest.raises(SimulationError, match="has had no worker for 0.5 s; 1 queued run"):
+                list(engine._dask(client, [task], False, 1, 1))
+
+
+def test_a_full_disk_in_any_atomic_write_names_the_file(tmp_path, monkeypatch):
+    import errno
+
+    from workbench import files
+
+    target = tmp_path / "runs.csv"
+
+    def fill(fh):
+        fh.write("half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    with pytest.raises(OSError) as info:
+        files.write_atomic(target, fill)
+    assert (info.value.errno, info.value.filename) == (errno.ENOSPC, str(target))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_sweep_whose_every_run_failed_exits_1_with_a_warning(tmp_path, cli):
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["mpc_qp"]\n'
+                           '[options.mpc_qp]\n"qp.max_iter" = 1\n[report]\nkind = "none"\n')
+    r = cli("sweep", str(spec), "--out", str(tmp_path / "out"), "--workers", "1")
+    assert r.returncode == 1, r.stderr
+    assert "0 ok, 1 failed" in r.stdout
+    assert "warning: 1 run(s) failed (status = failed in runs.csv, with the error); the first: SimulationError: " \
+           "mpc_qp: OSQP did not solve the QP at step 0" in r.stderr

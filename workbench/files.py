@@ -262,6 +262,11 @@ def write_atomic(path: str | Path, write: Callable[[Any], None], mode: str = "w"
         with handle as fh:
             write(fh)
         os.replace(tmp, path)
+    except OSError as exc:   # a full disk while writing names no file by itself: name the target
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename is None or str(exc.filename) == tmp:
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

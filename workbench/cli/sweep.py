@@ -29,7 +29,10 @@ from workbench.cli import cli
 def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, retry_failed: bool,
           limit: int | None,
           controllers: tuple[str, ...], fmt: str, report: bool, report_only: bool) -> None:
-    """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster."""
+    """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster.
+
+    Exit status 0 when runs finished (failed runs are rows with their error, and a warning says
+    how many), 1 when every run of this call failed, 2 for bad input."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -66,6 +69,9 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
         click.echo(f"{summary.ok} ok, {summary.failed} failed, {summary.skipped} already done, "
                    f"{summary.tasks - summary.skipped - summary.ok - summary.failed} not run; {summary.wall_s:.1f} s "
                    f"on {summary.mode}; results in {summary.out}")
+        if summary.failed:
+            click.echo(f"warning: {summary.failed} run(s) failed (status = failed in runs.csv, with the error); "
+                       f"the first: {summary.first_error}", err=True)
     if report or report_only:
         from workbench.sweep.report import write_report
 
@@ -75,3 +81,5 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
             written = write_report(folder, loaded)
         for path in written:
             click.echo(f"wrote {path}")
+    if not report_only and summary.failed and not summary.ok:
+        raise click.exceptions.Exit(1)   # every run of this call failed: a script must not read success

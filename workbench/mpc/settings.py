@@ -85,9 +85,11 @@ def _lowest_eigenvalue(v: Any, n: int) -> tuple[float, np.ndarray]:
 class QPSettings(Definition):
     """OSQP settings of the constrained variant and its constraint margin."""
 
-    eps_abs: float = Field(default=1e-6, gt=0, description="OSQP absolute tolerance")
-    eps_rel: float = Field(default=1e-6, gt=0, description="OSQP relative tolerance")
-    max_iter: int = Field(default=4000, ge=1, description="OSQP iteration limit")
+    eps_abs: float = Field(default=1e-6, ge=1e-12, le=1.0, description="OSQP absolute tolerance (1e-12 … 1: below, "
+                                                                          "double precision cannot deliver it)")
+    eps_rel: float = Field(default=1e-6, ge=1e-12, le=1.0, description="OSQP relative tolerance (1e-12 … 1)")
+    max_iter: int = Field(default=4000, ge=1, le=20_000, description="OSQP iteration limit per step (at most 20 000, "
+                                                                       "about 0.2 s per step at h = 4 on a laptop core)")
     polish: bool = Field(default=False, description="OSQP solution polishing; off because OSQP 1.1.3 prints to stdout when it is on, even with verbose off")
     warm_start: bool = Field(default=True, description="start each solve from the previous solution shifted by one sample")
     margin: float = Field(default=1e-4, ge=0, description="constraint tightening [m/s, rad/s] absorbing solver tolerance; "

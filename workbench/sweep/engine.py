@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Iterator
 
-from workbench.errors import InputError, Problem
+from workbench.errors import InputError, Problem, SimulationError
 from workbench.outputs import FolderLock
 from workbench.sweep.plan import Task, plan
 from workbench.sweep.scheduler import connect
@@ -66,6 +66,7 @@ class Summary:
     workers: int
     mode: str
     notes: list[str] = field(default_factory=list)
+    first_error: str = ""   # of the first run that failed in this call ("" if none)
 
 
 def chunk_size(tasks: int, workers: int, largest: int = 25) -> int:
@@ -90,37 +91,55 @@ def _local(pending: Iterable[Task], record: bool, size: int) -> Iterator[list[di
         yield run_chunk(chunk, record)
 
 
+#: A cluster without a single worker for this long [s] stops the run (the tasks would wait forever).
+NO_WORKERS_S = 60.0
+
+
 def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size: int) -> Iterator[list[dict[str, Any]]]:
     """Run chunks of ``pending`` on the cluster, keeping about two per worker queued (tasks are made
     as chunks are sent, never all at once). A chunk that cannot run (a worker died, the task did
-    not reach it) is recorded against each of its tasks, marked as the cluster's failure."""
-    from distributed import as_completed
+    not reach it) is recorded against each of its tasks, marked as the cluster's failure. A
+    cluster left without any worker for :data:`NO_WORKERS_S` raises
+    :class:`~workbench.errors.SimulationError` (what finished is kept) instead of waiting forever."""
+    from distributed import wait
 
     parts = _chunks(pending, size)
-    owner: dict[str, list[Task]] = {}
-    done = as_completed()
+    owner: dict[Any, list[Task]] = {}
 
     def send() -> bool:
         part = next(parts, None)
         if part is None:
             return False
-        fut = client.submit(run_chunk, part, record_steps=record, pure=False)
-        owner[fut.key] = part
-        done.add(fut)
+        owner[client.submit(run_chunk, part, record_steps=record, pure=False)] = part
         return True
 
     for _ in range(max(2, 2 * workers)):
         if not send():
             break
-    for fut in done:
-        part = owner.pop(fut.key)
+    idle_since: float | None = None
+    while owner:
         try:
-            outcomes = fut.result()
-        except Exception as exc:  # a worker died or the chunk could not run: record every task of it
-            error = f"{type(exc).__name__}: {exc}".replace("\n", " | ")
-            outcomes = [{"row": failed_row(t, f"worker: {error}"), "steps": None, "cluster_failure": True} for t in part]
-        send()
-        yield outcomes
+            finished = wait(list(owner), timeout=5.0, return_when="FIRST_COMPLETED").done
+        except TimeoutError:
+            if client.scheduler_info().get("workers"):
+                idle_since = None
+            elif idle_since is None:
+                idle_since = time.monotonic()
+            elif time.monotonic() - idle_since > NO_WORKERS_S:
+                raise SimulationError(f"the Dask cluster has had no worker for {NO_WORKERS_S:g} s; "
+                                      f"{sum(len(p) for p in owner.values())} queued run(s) were not run "
+                                      "(run the same command again to resume)") from None
+            continue
+        for fut in finished:
+            part = owner.pop(fut)
+            try:
+                outcomes = fut.result()
+            except Exception as exc:  # a worker died or the chunk could not run: record every task of it
+                error = f"{type(exc).__name__}: {exc}".replace("\n", " | ")
+                outcomes = [{"row": failed_row(t, f"worker: {error}"), "steps": None, "cluster_failure": True}
+                            for t in part]
+            send()
+            yield outcomes
 
 
 def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
@@ -151,7 +170,11 @@ class _Execution:
         self.mode = "in-process"
         if scheduler:
             self.client = connect(scheduler, connect_timeout)
-            self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+            self.workers = len(self.client.scheduler_info().get("workers", {}))
+            if not self.workers:
+                self.client.close()
+                raise InputError(Problem("argument --scheduler", "", f"the Dask scheduler at '{scheduler}' has no "
+                                         f"workers; start some (dask worker {scheduler}) and run again"))
             self.mode = f"scheduler {scheduler}"
 
     def start(self, tasks: int) -> None:
@@ -197,9 +220,11 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
             counter = _Pending(the_plan.iter_tasks(), done, limit)
             state = Progress(0, 0, left, 0, 0.0)
             t0 = time.perf_counter()
+            first_error = ""
             for outcomes in execution.run(counter, spec.spec.record_steps, left):
                 store.append(outcomes)
                 failed = sum(o["row"]["status"] != "ok" for o in outcomes)
+                first_error = first_error or next((str(o["row"]["error"]) for o in outcomes if o["row"]["status"] != "ok"), "")
                 total = counter.sent if counter.exhausted else max(left, counter.sent)
                 state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, total, counter.skipped,
                                  time.perf_counter() - t0)
@@ -209,7 +234,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
                 store.write_manifest(command, counter.skipped + counter.sent)   # the exact count, now known
             tasks = counter.skipped + counter.sent if counter.exhausted else the_plan.count
             return Summary(out, tasks, counter.skipped, state.ok, state.failed, time.perf_counter() - t0,
-                           execution.workers, execution.mode, notes)
+                           execution.workers, execution.mode, notes, first_error)
     finally:
         execution.close()
 
