@@ -812,3 +812,44 @@ def test_a_sweep_whose_every_run_failed_exits_1_with_a_warning(tmp_path, cli):
     assert "0 ok, 1 failed" in r.stdout
     assert "warning: 1 run(s) failed (status = failed in runs.csv, with the error); the first: SimulationError: " \
            "mpc_qp: OSQP did not solve the QP at step 0" in r.stderr
+
+
+def test_runs_of_a_previous_report_whose_csv_was_edited_are_computed_again(tmp_path):
+    """The report reused runs by their key from the previous runs.csv/steps.csv: an edited file
+    would have been reported as this run's result."""
+    from workbench.report.build import build_report
+
+    spec, out = _report_spec(tmp_path), tmp_path / "rep"
+    build_report(spec, out)
+    assert build_report(spec, out).reused                        # unchanged: reused
+    steps = (out / "steps.csv").read_text(encoding="utf-8").splitlines()
+    steps[5] = steps[5].replace(",", ",9", 5)
+    (out / "steps.csv").write_text("\n".join(steps) + "\n", encoding="utf-8")
+    again = build_report(spec, out)
+    assert not again.reused and again.computed
+
+
+def test_grading_and_mpc_modules_import_in_one_direction():
+    """The circles feedback → submission → diff → feedback and controllers/mpc ↔ mpc/qp are gone
+    (imports at any level count: a function-level import hides a circle, it does not remove it)."""
+    import ast
+
+    pkg = ROOT / "workbench"
+    names = {"grading/feedback.py", "grading/submission.py", "grading/diff.py", "grading/grade.py", "grading/rubric.py",
+             "grading/output.py", "grading/measures.py", "controllers/mpc.py", "mpc/qp.py", "mpc/settings.py"}
+    module = {n: "workbench." + n[:-3].replace("/", ".") for n in names}
+    edges = {}
+    for n in names:
+        found = set()
+        for node in ast.walk(ast.parse((pkg / n).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                found.add(node.module)
+            elif isinstance(node, ast.Import):
+                found.update(a.name for a in node.names)
+        edges[module[n]] = {m for m in found if m in module.values() and m != module[n]}
+
+    def reaches(start, goal, seen=()):
+        return any(m == goal or (m not in seen and reaches(m, goal, (*seen, m))) for m in edges.get(start, ()))
+
+    circles = sorted(m for m in edges if reaches(m, m))
+    assert circles == []

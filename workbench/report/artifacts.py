@@ -78,6 +78,13 @@ def _verified(folder: Path, name: str, digest: str) -> bytes | None:
     return data if hashlib.sha256(data).hexdigest() == digest else None
 
 
+def unchanged(folder: Path, name: str) -> bool:
+    """Whether the files the report in ``folder`` recorded as artifact ``name`` are all still there
+    with the bytes it wrote (runs are reused from a previous report only then)."""
+    entry = previous_keys(folder).get(name)
+    return entry is not None and all(_verified(folder, f, entry["sha256"][f]) is not None for f in entry["files"])
+
+
 class Artifacts:
     """Make-or-copy for the files of a report being written into ``folder``."""
 
@@ -105,6 +112,12 @@ class Artifacts:
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(content)   # type: ignore[arg-type]
         return True
+
+    def record(self, name: str, files: list[str]) -> None:
+        """Record files written outside :meth:`make` (the report's runs.csv and steps.csv), with
+        their hashes, so the next report can tell whether they are still what this one wrote."""
+        self.made[name] = {"key": "", "files": list(files),
+                           "sha256": {f: hashlib.sha256((self.folder / f).read_bytes()).hexdigest() for f in files}}
 
     def make(self, name: str, key: str, draw: Callable[[], list[str]]) -> list[str]:
         """The files of artifact ``name``: copied from the previous report if it had ``key`` there

@@ -84,6 +84,7 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     if progress:
         progress("tables and figures")
     art = Artifacts(folder, previous)
+    art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
     sections = document.sections(folder, spec, planned, runs_df, steps_df, art)
     md = document.markdown_report(spec, planned, sections)
     write_text_atomic(folder / "report.md", md)

@@ -121,10 +121,12 @@ def build(r: PlannedRun, spec: "LoadedSpec | None" = None) -> Controller:
 
 
 def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | None"]:
-    """The previous report's runs and steps, if any (unreadable files count as none)."""
+    """The previous report's runs and steps, if any (unreadable files, or files that are no longer
+    what that report wrote by their recorded hashes, count as none)."""
+    from workbench.report.artifacts import unchanged
     from workbench.results import load_runs, load_steps
 
-    if not (out / "runs.csv").is_file() or not (out / "steps.csv").is_file():
+    if not (out / "runs.csv").is_file() or not (out / "steps.csv").is_file() or not unchanged(out, "results"):
         return None, None
     try:
         return load_runs(out), load_steps(out)
