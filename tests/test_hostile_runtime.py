@@ -24,6 +24,8 @@ import pandas as pd
 import pytest
 
 from tests.conftest import ROOT
+from tests.test_report import LINE
+from tests.test_sweep import SMALL
 from workbench.errors import InputError
 from workbench.files import sha256_text
 
@@ -333,18 +335,6 @@ def test_the_probe_reads_a_real_dask_handshake_byte_for_byte():
 
 
 # ---------------------------------------------------------------- items 8 and 9: Parquet; refusals write nothing
-SMALL = f"""
-scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
-controllers = ["kanayama", "samson"]
-seed = 3
-samples = 2
-[set]
-"scenario.simulation.duration" = 3.0
-"scenario.disturbance.pose_noise" = [0.005, 0.005, 0.01]
-[[axes]]
-location = "controllers.kanayama.kx"
-values = [1.0, 2.0]
-"""
 
 
 def test_parquet_sweep_and_report_only_work_end_to_end(tmp_path, cli):
@@ -682,20 +672,10 @@ figures = ["paths", "errors"]
 [[controllers]]
 type = "kanayama"
 """
-LINE = """
-[trajectory]
-name = "line"
-speed = 0.2
-[simulation]
-ts = 0.1
-duration = 60.0
-[initial]
-pose = [0.0, -0.2, 0.0]
-"""
 
 
 def _report_spec(folder: Path) -> Path:
-    (folder / "line.toml").write_text(LINE, encoding="utf-8")
+    (folder / "line.toml").write_text(LINE.format(duration=60.0), encoding="utf-8")
     (folder / "small.toml").write_text(REPORT, encoding="utf-8")
     return folder / "small.toml"
 

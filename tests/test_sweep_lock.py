@@ -161,3 +161,27 @@ def test_resume_repairs_duplicates_orphans_torn_and_incomplete_rows(tmp_path):
     write_report(out)
     summary = pd.read_csv(out / "summary.csv")
     assert summary["runs"].sum() == 6                    # each run counted once
+
+
+def test_a_forked_worker_does_not_keep_a_killed_holders_lock(tmp_path):
+    """Local Dask workers are forked while the sweep holds its lock; they drop their copy at once,
+    so killing the sweep (kill -9) frees the folder even while its workers live on."""
+    folder = tmp_path / "out"
+    code = ("import os, sys, time\nfrom workbench.outputs import FolderLock\n"
+            "lock = FolderLock(sys.argv[1], 'parent')\nlock.acquire()\n"
+            "child = os.fork()\n"
+            "if child == 0:\n    time.sleep(60)\n    os._exit(0)\n"
+            "print(child, flush=True)\ntime.sleep(60)\n")
+    parent = subprocess.Popen([sys.executable, "-c", code, str(folder)], stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    assert parent.stdout is not None
+    child = int(parent.stdout.readline())
+    try:
+        with pytest.raises(InputError, match=f"pid {parent.pid} "):
+            FolderLock(folder).acquire()
+        parent.kill()
+        parent.wait()
+        lock = FolderLock(folder)
+        assert "no longer running" in lock.acquire()       # the child still runs, and holds nothing
+        lock.release()
+    finally:
+        os.kill(child, signal.SIGKILL)

@@ -22,6 +22,7 @@ process must be dead or the folder old.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import errno
 import hashlib
@@ -43,6 +44,21 @@ from workbench.errors import InputError, Problem
 STALE_AFTER_S = 3600.0
 
 LOCK_NAME = ".workbench.lock"
+
+#: Lock file descriptors this process holds. A forked child (a local Dask worker) closes its copies
+#: at once: it must neither keep a dead parent's lock alive nor release it for the parent.
+_HELD: set[int] = set()
+
+
+def _drop_held_in_child() -> None:
+    for fd in _HELD:
+        with contextlib.suppress(OSError):   # already closed in this child: then it holds nothing
+            os.close(fd)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_drop_held_in_child)
 
 
 def slug(text: str, limit: int = 120, empty: str = "output") -> str:
@@ -158,6 +174,7 @@ class FolderLock:
             os.write(fd, (json.dumps(info) + "\n").encode())
             os.fsync(fd)
             self._fd = fd
+            _HELD.add(fd)
             return self.note
         raise self._refuse({})
 
@@ -187,6 +204,7 @@ class FolderLock:
         try:
             self.path.unlink(missing_ok=True)
         finally:
+            _HELD.discard(self._fd)
             os.close(self._fd)
             self._fd = None
         if self._created and self.folder.is_dir() and not any(self.folder.iterdir()):
@@ -271,10 +289,12 @@ class PrivateFolder:
 
     def __init__(self) -> None:
         self._path: Path | None = None
+        self._owner = os.getpid()
 
     @property
     def path(self) -> Path:
         if self._path is None:
+            self._owner = os.getpid()
             base = Path(tempfile.gettempdir())
             clean_stale(base, self.PREFIX)
             self._path = Path(tempfile.mkdtemp(prefix=f"{self.PREFIX}tmp-{os.getpid()}-{host_tag()}-", dir=base))
@@ -291,9 +311,10 @@ class PrivateFolder:
         return target
 
     def close(self) -> None:
-        if self._path is not None:
+        """Remove the folder (only in the process that made it: a forked copy of this object leaves it)."""
+        if self._path is not None and os.getpid() == self._owner:
             shutil.rmtree(self._path, ignore_errors=True)
-            self._path = None
+        self._path = None
 
     def __enter__(self) -> Self:
         return self

@@ -63,14 +63,11 @@ def fixed_columns(axis_columns: list[str]) -> list[str]:
 
 
 def _report_problems(spec: LoadedSpec, source: str) -> list[Problem]:
-    """What the ``[report]`` table names must exist, so a finished sweep never fails at its report."""
+    """What the ``[report]`` table names must exist, so a finished sweep never fails at its report
+    (a line report without an x and without a grid axis draws distributions instead)."""
     rep, axes = spec.spec.report, spec.spec.axes
     columns = fixed_columns([a.column for a in axes])
-    grid = [a.column for a in axes if not a.is_random]
     out = []
-    if rep.kind == "line" and not rep.x and not grid:
-        out.append(Problem(source, "report.x", "a line report needs a grid axis or an x column; this sweep has no grid "
-                                               "axis: set x, or kind = \"box\" (distributions) or \"none\""))
     if rep.x and rep.x not in columns:
         out.append(Problem(source, "report.x", unknown_name("runs.csv column", rep.x, columns)))
     for i, m in enumerate(rep.metrics):

@@ -93,8 +93,12 @@ def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
              f"{len(runs)} of {man['tasks']} runs present ({len(ok)} ok, {len(runs) - len(ok)} failed).", ""]
     if man.get("notes"):
         lines += [man["notes"], ""]
-    if rep["kind"] == "line" and len(ok):
-        x = rep["x"] or (grid[0] if grid else "")
+    kind = rep["kind"]
+    if kind == "line" and not rep["x"] and not grid:   # nothing to draw lines against: distributions instead
+        kind = "box"
+        lines += ["This sweep has no grid axis and the report names no `x`: distributions are shown instead of lines.", ""]
+    if kind == "line" and len(ok):
+        x = rep["x"] or grid[0]
         if x not in runs.columns:
             raise InputError(Problem(man["spec"], "report.x", f"'{x}' is not a column of runs.csv"))
         by = group + [g for g in grid if g != x and g not in group]
@@ -105,7 +109,7 @@ def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
         marks.update(rep.get("x_marks", {}))
         fig = figure_lines(ok, x, metrics, by, title, marks, rep["reference_values"], rep["log_x"])
         table = _summary(runs, by + [x], metrics)
-    elif rep["kind"] == "box" and len(ok):
+    elif kind == "box" and len(ok):
         by = group + grid
         fig = figure_boxes(ok, metrics, by, title)
         table = _summary(runs, by, metrics)
