@@ -833,3 +833,19 @@ def test_grading_and_mpc_modules_import_in_one_direction():
 
     circles = sorted(m for m in edges if reaches(m, m))
     assert circles == []
+
+
+def test_parquet_resume_drops_orphan_and_second_step_blocks(tmp_path):
+    pytest.importorskip("pyarrow")
+    from workbench.sweep.engine import run_sweep
+
+    spec, out = _spec(tmp_path, SMALL, "small.toml"), tmp_path / "pq"
+    run_sweep(spec, out, workers=1, fmt="parquet")
+    parts = sorted((out / "steps").glob("part-*.parquet"))
+    steps = pd.concat([pd.read_parquet(p) for p in parts])
+    orphan = steps[steps["run_id"] == steps["run_id"].iloc[0]].assign(run_id="00000000deadbeef")
+    pd.concat([steps, orphan]).to_parquet(out / "steps" / "part-9-000001.parquet", index=False)   # a second copy
+    again = run_sweep(spec, out, workers=1, fmt="parquet")
+    assert again.ok == 0 and any("duplicate or orphan step rows" in n for n in again.notes)
+    after = pd.concat([pd.read_parquet(p) for p in (out / "steps").glob("*.parquet")])
+    assert len(after) == len(steps) and not after.duplicated(["run_id", "step"]).any()

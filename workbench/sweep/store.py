@@ -304,6 +304,7 @@ class Store:
 
         parts = _parts(self.out / "runs")
         if not parts:
+            self._note(self.out / "steps", {"orphan step rows": self._repair_step_parts(set())})
             return set()
         runs = pd.concat([_read_part(p) for p in parts], ignore_index=True)
         dup = int(runs["run_id"].duplicated().sum())
@@ -314,17 +315,24 @@ class Store:
         if dup or failed:
             self._replace_parts(self.out / "runs", parts, runs)
         done = set(runs["run_id"].astype(str))
-        steps_parts = _parts(self.out / "steps")
-        orphans = 0
-        if steps_parts:
-            steps = pd.concat([_read_part(p) for p in steps_parts], ignore_index=True)
-            mask = steps["run_id"].astype(str).isin(done) & ~steps.duplicated(["run_id", "step"])
-            orphans = int((~mask).sum())
-            if orphans:
-                self._replace_parts(self.out / "steps", steps_parts, steps[mask])
+        orphans = self._repair_step_parts(done)
         self._note(self.out / "runs", {"duplicate rows": dup, "failed runs (--retry-failed)": failed})
         self._note(self.out / "steps", {"duplicate or orphan step rows": orphans})
         return done
+
+    def _repair_step_parts(self, done: set[str]) -> int:
+        """Drop, part by part, step rows of runs without a runs row and second copies of a run's
+        block (reading only the id columns unless a part needs rewriting); the rows dropped."""
+        earlier: set[str] = set()   # runs whose block an earlier part holds
+        dropped = 0
+        for part in _parts(self.out / "steps"):
+            ids = _read_part(part, ["run_id"])["run_id"].astype(str)
+            keep = ids.isin(done) & ~ids.isin(earlier)
+            earlier.update(ids[keep].unique())
+            if not keep.all():
+                dropped += int((~keep).sum())
+                self._replace_parts(self.out / "steps", [part], _read_part(part)[keep.to_numpy()])
+        return dropped
 
     def _replace_parts(self, folder: Path, old: list[Path], df: Any) -> None:
         """Write ``df`` as one new part, then remove ``old`` (a kill in between leaves duplicates,
