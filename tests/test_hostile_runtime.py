@@ -849,3 +849,38 @@ def test_parquet_resume_drops_orphan_and_second_step_blocks(tmp_path):
     assert again.ok == 0 and any("duplicate or orphan step rows" in n for n in again.notes)
     after = pd.concat([pd.read_parquet(p) for p in (out / "steps").glob("*.parquet")])
     assert len(after) == len(steps) and not after.duplicated(["run_id", "step"]).any()
+
+
+@pytest.mark.parametrize("axis,message", [
+    ('random = "uniform"\nlow = -1e308\nhigh = 1e308', "axes[0].high: high − low must be a finite number"),
+    ('random = "integers"\nlow = 0.5\nhigh = 3.0', "axes[0].low: an integers axis needs a whole number"),
+    ('random = "integers"\nlow = -1e30\nhigh = 3.0', "axes[0].low: an integers axis needs a whole number"),
+])
+def test_random_axis_bounds_numpy_cannot_draw_from_are_located(tmp_path, axis, message):
+    """These bounds passed the checks and then crashed the sweep mid-run (OverflowError, ValueError)."""
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama"]\n'
+                           f'[[axes]]\nlocation = "controllers.kanayama.kx"\n{axis}\n[report]\nkind = "box"\n')
+    with pytest.raises(InputError) as info:
+        plan(read_spec(spec))
+    assert any(message in str(p) for p in info.value.problems), str(info.value)
+
+
+def test_a_combination_of_valid_values_the_scenario_refuses_is_a_failed_row_located_in_the_spec(tmp_path):
+    """Each axis value is checked alone before anything runs; a point whose values are each valid
+    but whose combination is not is recorded with its reason (the batch goes on), not a crash."""
+    from workbench.scenario import MAX_STEPS
+    from workbench.sweep.engine import run_sweep
+
+    long = MAX_STEPS * 0.0005 * 1.1          # too many steps at ts = 0.0005 only
+    spec = _spec(tmp_path, f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama"]\n'
+                           f'[[axes]]\nlocation = "scenario.simulation.duration"\nvalues = [1.0, {long}]\n'
+                           '[[axes]]\nlocation = "scenario.simulation.ts"\nvalues = [0.1, 0.0005]\n')
+    s = run_sweep(spec, tmp_path / "out", workers=1)
+    runs = pd.read_csv(tmp_path / "out" / "runs.csv")
+    bad = runs[runs["status"] == "failed"]
+    assert (s.ok, s.failed) == (3, 1) and len(bad) == 1
+    assert bad["error"].iloc[0].startswith(f"InputError: {spec}: point 3 (")
+    assert "more than the" in bad["error"].iloc[0]

@@ -244,6 +244,15 @@ def _axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
                for b in ("low", "high") if getattr(axis, b) is None]
         if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
             out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
+        if not out and axis.random == "integers":
+            for b in ("low", "high"):
+                value = getattr(axis, b)
+                if value != int(value) or abs(value) > 2 ** 53:
+                    out.append(Problem(source, f"{where}.{b}", f"an integers axis needs a whole number of at most "
+                                                               f"2^53 in size, got {value:g}"))
+        elif not out and not math.isfinite(float(axis.high) - float(axis.low)):  # type: ignore[arg-type]
+            out.append(Problem(source, f"{where}.high", f"high − low must be a finite number, got "
+                                                        f"{axis.high:g} − {axis.low:g}"))
         return out
     if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
         return [Problem(source, where, "low/high only apply to a random axis")]
