@@ -884,3 +884,14 @@ def test_a_combination_of_valid_values_the_scenario_refuses_is_a_failed_row_loca
     assert (s.ok, s.failed) == (3, 1) and len(bad) == 1
     assert bad["error"].iloc[0].startswith(f"InputError: {spec}: point 3 (")
     assert "more than the" in bad["error"].iloc[0]
+
+
+def test_the_progress_ends_at_the_exact_count_once_every_task_was_made(tmp_path):
+    """Tasks are made lazily, so the total starts as the spec's upper bound (8: samson does not
+    depend on kx) and ends at the runs actually made (6)."""
+    from workbench.sweep.engine import run_sweep
+
+    seen = []
+    s = run_sweep(_spec(tmp_path, SMALL, "small.toml"), tmp_path / "out", workers=1, progress=seen.append)
+    assert seen[0].total == 8 and (seen[-1].total, seen[-1].remaining) == (6, 0) and s.tasks == 6
+    assert json.loads((tmp_path / "out" / "sweep.json").read_text())["tasks"] == 6

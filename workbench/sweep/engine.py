@@ -230,8 +230,12 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
                                  time.perf_counter() - t0)
                 if progress:
                     progress(state)
+            if counter.exhausted and state.total != counter.sent:   # the exact count, known once every task was made
+                state = Progress(state.ok, state.failed, counter.sent, counter.skipped, state.elapsed_s)
+                if progress:
+                    progress(state)
             if counter.exhausted and limit is None:
-                store.write_manifest(command, counter.skipped + counter.sent)   # the exact count, now known
+                store.write_manifest(command, counter.skipped + counter.sent)
             tasks = counter.skipped + counter.sent if counter.exhausted else the_plan.count
             return Summary(out, tasks, counter.skipped, state.ok, state.failed, time.perf_counter() - t0,
                            execution.workers, execution.mode, notes, first_error)
