@@ -6,5 +6,6 @@
 - :mod:`workbench.grading.rubric` — scoring one submission, item by item;
 - :mod:`workbench.grading.grade` — grading a class through the sweep engine;
 - :mod:`workbench.grading.feedback` — feedback pages, the class CSV and leaderboard;
+- :mod:`workbench.grading.output` — the output folder, written all at once, ``grade.json``;
 - :mod:`workbench.grading.diff` — what changed between two rule bases.
 """
