@@ -1,16 +1,16 @@
 """The points of a sweep: every check before anything runs, then one :class:`Task` per run.
 
-:func:`plan` validates the whole spec against the base scenario and the controllers (unknown
-locations, empty axes, random axes without bounds, values of the wrong type, options a
-controller refuses), reporting every problem located in the spec file, then expands the grid
-times the samples into tasks with deterministic run ids.
+:func:`plan` validates the whole spec against the base scenario and the controllers (its size
+and form first, :mod:`workbench.sweep.checks`; then unknown locations, values of the wrong type,
+options a controller refuses), reporting every problem located in the spec file. The grid times
+the samples is then expanded lazily, one task with its deterministic run id at a time
+(:meth:`Plan.iter_tasks`).
 """
 
 from __future__ import annotations
 
 import itertools
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Iterator
 
@@ -20,11 +20,10 @@ import workbench
 from workbench.controllers import ControllerContext, available, factory
 from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem, unknown_name
-from workbench.metrics import UNITS
-from workbench.results import RUN_ID_COLUMNS
 from workbench.files import sha256_text, validate
 from workbench.scenario import Scenario, load_scenario
 from workbench.sweep import locations as loc
+from workbench.sweep.checks import MAX_RUNS, axis_problems, axis_values, count_runs, report_problems
 from workbench.sweep.files import RunFiles, base_files, rulebase_variant
 from workbench.sweep.spec import Axis, LoadedSpec
 from workbench.trajectory import CsvTrajectory, sample
@@ -45,38 +44,6 @@ class Task:
     scenario_path: str
     scenario_sha256: str
     error: str = ""   # a point the spec makes invalid: recorded as a failed run with this reason
-
-
-#: The largest sweep accepted (runs, before identical runs are merged); docs/sweeps.md.
-MAX_RUNS = 100_000
-
-#: Metric columns every runs.csv of a sweep has, in order.
-METRIC_COLUMNS = tuple(UNITS)
-SCENARIO_COLUMNS = ("scenario_file", "scenario_sha256", "trajectory", "direction", "ts", "duration", "integrator",
-                    "x0", "y0", "theta0", "s_max", "omega_max", "beta_max")
-
-
-def fixed_columns(axis_columns: list[str]) -> list[str]:
-    """The runs.csv columns of a sweep with these axis columns, before ``params`` and the versions."""
-    return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *axis_columns, *METRIC_COLUMNS,
-                               *SCENARIO_COLUMNS, *Disturbance().meta()]))
-
-
-def _report_problems(spec: LoadedSpec, source: str) -> list[Problem]:
-    """What the ``[report]`` table names must exist, so a finished sweep never fails at its report
-    (a line report without an x and without a grid axis draws distributions instead)."""
-    rep, axes = spec.spec.report, spec.spec.axes
-    columns = fixed_columns([a.column for a in axes])
-    out = []
-    if rep.x and rep.x not in columns:
-        out.append(Problem(source, "report.x", unknown_name("runs.csv column", rep.x, columns)))
-    for i, m in enumerate(rep.metrics):
-        if m not in METRIC_COLUMNS:
-            out.append(Problem(source, f"report.metrics[{i}]", unknown_name("metric", m, METRIC_COLUMNS)))
-    for i, g in enumerate(rep.group):
-        if g not in columns:
-            out.append(Problem(source, f"report.group[{i}]", unknown_name("runs.csv column", g, columns)))
-    return out
 
 
 @dataclass
@@ -224,41 +191,6 @@ def _applies(location: str, controller: str) -> bool:
     return not location.startswith("controllers.") or location.split(".")[1] == controller
 
 
-def _axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
-    where = f"axes[{i}]"
-    given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
-    if len(given) != 1:
-        what = "none" if not given else " and ".join(given)
-        return [Problem(source, where, f"give exactly one of values, linspace or random (got {what})")]
-    if axis.values is not None and not axis.values:
-        return [Problem(source, f"{where}.values", "empty axis: give at least one value")]
-    if axis.linspace is not None:
-        count = axis.linspace[2]
-        if count != int(count) or count < 1:
-            return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
-        if count > MAX_RUNS:
-            return [Problem(source, f"{where}.linspace", f"count (third item) {count:g} is above the maximum of "
-                                                         f"{MAX_RUNS:,} runs per sweep (docs/sweeps.md)")]
-    if axis.random is not None:
-        out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
-               for b in ("low", "high") if getattr(axis, b) is None]
-        if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
-            out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
-        if not out and axis.random == "integers":
-            for b in ("low", "high"):
-                value = getattr(axis, b)
-                if value != int(value) or abs(value) > 2 ** 53:
-                    out.append(Problem(source, f"{where}.{b}", f"an integers axis needs a whole number of at most "
-                                                               f"2^53 in size, got {value:g}"))
-        elif not out and not math.isfinite(float(axis.high) - float(axis.low)):  # type: ignore[arg-type]
-            out.append(Problem(source, f"{where}.high", f"high − low must be a finite number, got "
-                                                        f"{axis.high:g} − {axis.low:g}"))
-        return out
-    if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
-        return [Problem(source, where, "low/high only apply to a random axis")]
-    return []
-
-
 def _relocate(exc: InputError, source: str, where: str) -> list[Problem]:
     return [Problem(source, where, f"{p.location}: {p.message}" if p.location else p.message) for p in exc.problems]
 
@@ -275,32 +207,6 @@ def _column_value(value: Any) -> Any:
     if isinstance(value, dict):
         return value.get("name", json.dumps(value, sort_keys=True))
     return json.dumps(value) if isinstance(value, list) else value
-
-
-def count_runs(spec: LoadedSpec, controllers: list[str]) -> tuple[int, str]:
-    """Runs a spec asks for at most (before identical runs are merged), computed from the axis
-    lengths alone, and the product written out.
-
-    Examples
-    --------
-    >>> from pathlib import Path
-    >>> from workbench.sweep.spec import Axis, SweepSpec
-    >>> s = SweepSpec(scenario="s.toml", controllers=["mpc"], samples=2,
-    ...               axes=[Axis(location="a", linspace=[0.0, 1.0, 1000.0]), Axis(location="b", values=[1, 2])])
-    >>> count_runs(LoadedSpec(s, Path("x.toml"), ""), ["mpc", "fuzzy"])
-    (8000, '1000 × 2 grid points × 2 samples × 2 controllers')
-    """
-    sizes = [_axis_size(a) for a in spec.spec.axes if not a.is_random]
-    total = math.prod(sizes) * spec.spec.samples * len(controllers)
-    grid = " × ".join(str(n) for n in sizes) + " grid points × " if sizes else ""
-    return total, (f"{grid}{spec.spec.samples} sample{'s' * (spec.spec.samples != 1)} × {len(controllers)} "
-                   f"controller{'s' * (len(controllers) != 1)}")
-
-
-def _axis_size(axis: Axis) -> int:
-    if axis.values is not None:
-        return len(axis.values)
-    return int(axis.linspace[2]) if axis.linspace is not None else 1
 
 
 def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
@@ -321,8 +227,8 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     if not spec.scenario_path.exists():
         problems.append(Problem(source, "scenario", f"file not found: {spec.scenario_path}"))
     for i, a in enumerate(s.axes):
-        problems += _axis_problems(i, a, source)
-    problems += _report_problems(spec, source)
+        problems += axis_problems(i, a, source)
+    problems += report_problems(spec, source)
     if not any(p.location.endswith(".linspace") for p in problems):
         total, product = count_runs(spec, names)
         if total > MAX_RUNS:
@@ -353,7 +259,7 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
         if problems:
             raise InputError(list(dict.fromkeys(problems)))
         for i, a in enumerate(s.axes):
-            probes = list(enumerate(_lazy_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
+            probes = list(enumerate(axis_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
             for j, value in probes:
                 where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
                     (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
@@ -380,7 +286,7 @@ class _Expansion:
         rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
         seen: set[str] = set()   # a point that differs only in another controller's option is the same run
         point = 0
-        for cell in itertools.product(*[_lazy_values(a) for _, a in grid]):
+        for cell in itertools.product(*[axis_values(a) for _, a in grid]):
             for smp in range(s.samples):
                 axes_seq, dist_seq = np.random.SeedSequence([s.seed, smp]).spawn(2)
                 assign = fixed + [(a.location, v) for (_, a), v in zip(grid, cell)] + _draw(rand, np.random.default_rng(axes_seq))
@@ -400,18 +306,6 @@ class _Expansion:
                         yield Task(rid, point, smp, c, sc, options[c], files[c], values, str(self.loaded.path),
                                    self.loaded.sha256, error)
                 point += 1
-
-
-def _lazy_values(axis: Axis) -> Iterator[Any]:
-    """The values of a grid axis, one at a time (a linspace is never built as a whole array)."""
-    if axis.values is not None:
-        yield from axis.values
-    elif axis.linspace is not None:
-        start, stop, count = axis.linspace
-        n = int(count)
-        step = (stop - start) / max(1, n - 1)
-        for k in range(n):   # numpy.linspace's arithmetic (k·step + start, the end point exact), one at a time
-            yield float(stop) if k == n - 1 and n > 1 else float(k * step + start)
 
 
 def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], source: str, where: str,

@@ -33,7 +33,8 @@ from workbench.errors import InputError, Problem
 from workbench.files import check_writable_dir, write_atomic, write_text_atomic
 from workbench.manifest import library_versions, platform_info
 from workbench.results import STEP_COLUMNS
-from workbench.sweep.plan import Plan, fixed_columns
+from workbench.sweep.checks import fixed_columns
+from workbench.sweep.plan import Plan
 
 MANIFEST = "sweep.json"
 OWNED = ("runs.csv", "steps.csv", MANIFEST, "runs", "steps")

@@ -1,0 +1,119 @@
+"""What a sweep spec may ask for, checked before anything is built: its size (at most
+:data:`MAX_RUNS` runs, counted from the axis lengths alone), each axis's form, the bounds of
+random axes, and the columns its ``[report]`` names; and the values of a grid axis, one at a time.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterator
+
+from workbench.disturbance import Disturbance
+from workbench.errors import Problem, unknown_name
+from workbench.metrics import UNITS
+from workbench.results import RUN_ID_COLUMNS
+from workbench.sweep.spec import Axis, LoadedSpec
+
+#: The largest sweep accepted (runs, before identical runs are merged); docs/sweeps.md.
+MAX_RUNS = 100_000
+
+#: Metric columns every runs.csv of a sweep has, in order.
+METRIC_COLUMNS = tuple(UNITS)
+SCENARIO_COLUMNS = ("scenario_file", "scenario_sha256", "trajectory", "direction", "ts", "duration", "integrator",
+                    "x0", "y0", "theta0", "s_max", "omega_max", "beta_max")
+
+
+def fixed_columns(axis_columns: list[str]) -> list[str]:
+    """The runs.csv columns of a sweep with these axis columns, before ``params`` and the versions."""
+    return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *axis_columns, *METRIC_COLUMNS,
+                               *SCENARIO_COLUMNS, *Disturbance().meta()]))
+
+
+def report_problems(spec: LoadedSpec, source: str) -> list[Problem]:
+    """What the ``[report]`` table names must exist, so a finished sweep never fails at its report
+    (a line report without an x and without a grid axis draws distributions instead)."""
+    rep, axes = spec.spec.report, spec.spec.axes
+    columns = fixed_columns([a.column for a in axes])
+    out = []
+    if rep.x and rep.x not in columns:
+        out.append(Problem(source, "report.x", unknown_name("runs.csv column", rep.x, columns)))
+    for i, m in enumerate(rep.metrics):
+        if m not in METRIC_COLUMNS:
+            out.append(Problem(source, f"report.metrics[{i}]", unknown_name("metric", m, METRIC_COLUMNS)))
+    for i, g in enumerate(rep.group):
+        if g not in columns:
+            out.append(Problem(source, f"report.group[{i}]", unknown_name("runs.csv column", g, columns)))
+    return out
+
+
+def axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
+    where = f"axes[{i}]"
+    given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
+    if len(given) != 1:
+        what = "none" if not given else " and ".join(given)
+        return [Problem(source, where, f"give exactly one of values, linspace or random (got {what})")]
+    if axis.values is not None and not axis.values:
+        return [Problem(source, f"{where}.values", "empty axis: give at least one value")]
+    if axis.linspace is not None:
+        count = axis.linspace[2]
+        if count != int(count) or count < 1:
+            return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
+        if count > MAX_RUNS:
+            return [Problem(source, f"{where}.linspace", f"count (third item) {count:g} is above the maximum of "
+                                                         f"{MAX_RUNS:,} runs per sweep (docs/sweeps.md)")]
+    if axis.random is not None:
+        out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
+               for b in ("low", "high") if getattr(axis, b) is None]
+        if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
+            out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
+        if not out and axis.random == "integers":
+            for b in ("low", "high"):
+                value = getattr(axis, b)
+                if value != int(value) or abs(value) > 2 ** 53:
+                    out.append(Problem(source, f"{where}.{b}", f"an integers axis needs a whole number of at most "
+                                                               f"2^53 in size, got {value:g}"))
+        elif not out and not math.isfinite(float(axis.high) - float(axis.low)):  # type: ignore[arg-type]
+            out.append(Problem(source, f"{where}.high", f"high − low must be a finite number, got "
+                                                        f"{axis.high:g} − {axis.low:g}"))
+        return out
+    if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
+        return [Problem(source, where, "low/high only apply to a random axis")]
+    return []
+
+
+def count_runs(spec: LoadedSpec, controllers: list[str]) -> tuple[int, str]:
+    """Runs a spec asks for at most (before identical runs are merged), computed from the axis
+    lengths alone, and the product written out.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from workbench.sweep.spec import Axis, SweepSpec
+    >>> s = SweepSpec(scenario="s.toml", controllers=["mpc"], samples=2,
+    ...               axes=[Axis(location="a", linspace=[0.0, 1.0, 1000.0]), Axis(location="b", values=[1, 2])])
+    >>> count_runs(LoadedSpec(s, Path("x.toml"), ""), ["mpc", "fuzzy"])
+    (8000, '1000 × 2 grid points × 2 samples × 2 controllers')
+    """
+    sizes = [axis_size(a) for a in spec.spec.axes if not a.is_random]
+    total = math.prod(sizes) * spec.spec.samples * len(controllers)
+    grid = " × ".join(str(n) for n in sizes) + " grid points × " if sizes else ""
+    return total, (f"{grid}{spec.spec.samples} sample{'s' * (spec.spec.samples != 1)} × {len(controllers)} "
+                   f"controller{'s' * (len(controllers) != 1)}")
+
+
+def axis_size(axis: Axis) -> int:
+    if axis.values is not None:
+        return len(axis.values)
+    return int(axis.linspace[2]) if axis.linspace is not None else 1
+
+
+def axis_values(axis: Axis) -> Iterator[Any]:
+    """The values of a grid axis, one at a time (a linspace is never built as a whole array)."""
+    if axis.values is not None:
+        yield from axis.values
+    elif axis.linspace is not None:
+        start, stop, count = axis.linspace
+        n = int(count)
+        step = (stop - start) / max(1, n - 1)
+        for k in range(n):   # numpy.linspace's arithmetic (k·step + start, the end point exact), one at a time
+            yield float(stop) if k == n - 1 and n > 1 else float(k * step + start)
