@@ -1,9 +1,10 @@
 """The points of a sweep: every check before anything runs, then one :class:`Task` per run.
 
-:func:`plan` validates the whole spec against the base scenario and the controllers (unknown
-locations, empty axes, random axes without bounds, values of the wrong type, options a
-controller refuses), reporting every problem located in the spec file, then expands the grid
-times the samples into tasks with deterministic run ids.
+:func:`plan` validates the whole spec against the base scenario and the controllers (its size
+and form first, :mod:`workbench.sweep.checks`; then unknown locations, values of the wrong type,
+options a controller refuses), reporting every problem located in the spec file. The grid times
+the samples is then expanded lazily, one task with its deterministic run id at a time
+(:meth:`Plan.iter_tasks`).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import itertools
 import json
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterable, Iterator
 
 import numpy as np
 
@@ -22,7 +23,8 @@ from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import sha256_text, validate
 from workbench.scenario import Scenario, load_scenario
 from workbench.sweep import locations as loc
-from workbench.sweep.files import base_files, materialise, rulebase_variant
+from workbench.sweep.checks import MAX_RUNS, axis_problems, axis_values, count_runs, report_problems
+from workbench.sweep.files import RunFiles, base_files, rulebase_variant
 from workbench.sweep.spec import Axis, LoadedSpec
 from workbench.trajectory import CsvTrajectory, sample
 
@@ -41,17 +43,35 @@ class Task:
     values: dict[str, Any]
     scenario_path: str
     scenario_sha256: str
+    error: str = ""   # a point the spec makes invalid: recorded as a failed run with this reason
 
 
 @dataclass
 class Plan:
-    """All tasks of a sweep, in order, with what the output folder records about them."""
+    """A checked sweep: what the output folder records about it, and its tasks made on demand.
+
+    ``count`` is the number of runs the spec asks for (an upper bound: runs that turn out
+    identical are made once); :meth:`iter_tasks` yields the tasks in order without building the
+    grid; :attr:`tasks` is the whole list (for small sweeps and tests)."""
 
     spec: LoadedSpec
-    tasks: list[Task]
     columns: list[str]
     key: str
-    controllers: list[str] = field(default_factory=list)
+    controllers: list[str]
+    count: int
+    expansion: Iterable[Task] = field(repr=False, default=())
+    _tasks: list[Task] | None = field(default=None, repr=False)
+
+    def iter_tasks(self) -> Iterator[Task]:
+        """Every task of the sweep in order, one at a time."""
+        return iter(self.expansion)
+
+    @property
+    def tasks(self) -> list[Task]:
+        """Every task of the sweep (built on first use and kept)."""
+        if self._tasks is None:
+            self._tasks = list(self.iter_tasks())
+        return self._tasks
 
 
 def _family(location: str) -> str:
@@ -98,6 +118,13 @@ class _Applier:
             if path[-1] == "scale" and len(path) == 5 and path[2] in ("inputs", "outputs"):
                 return loc.check_path(data, path[2:-1], "rulebase")
             return loc.check_path(data, path[2:], "rulebase")
+        if any(isinstance(part, int) for part in path[1:]):   # an item of a list option: the list must be there
+            base = self.spec.spec.options.get(name, {})
+            key = _option_key(path[1:])
+            if key not in base:
+                return (f"unknown location '{location}': set the whole option '{key}' in [options.{name}] to sweep "
+                        "one of its items")
+            return loc.check_path({key: base[key]}, [key, *path[1 + key.count(".") + 1:]], f"options.{name}")
         return None
 
     def apply(self, assignments: list[tuple[str, Any]], dist_seed: int | None
@@ -122,7 +149,11 @@ class _Applier:
             elif len(path) > 2 and path[1] == "rulebase":
                 edits[str(path[0])].append((path[2:], value))
             else:
-                options[str(path[0])] = loc.set_path(options[str(path[0])], path[1:], value)
+                rest = path[1:]
+                key = _option_key(rest)   # controllers.mpc.qp.max_iter sets the option "qp.max_iter", as --set does
+                tail = rest[key.count(".") + 1:]
+                options[str(path[0])] = dict(options[str(path[0])], **{key: loc.set_path(options[str(path[0])][key], tail, value)
+                                                                       if tail else value})
         if dist_seed is not None and data.get("disturbance") is not None:
             data = dict(data, disturbance=dict(data["disturbance"], seed=dist_seed))
         sc = validate(Scenario, data, self.source)
@@ -139,41 +170,25 @@ class _Applier:
         return sc.model_dump(mode="json"), options, files
 
 
+def _option_key(path: list[str | int]) -> str:
+    """The option a location names below its controller: the dotted keys before any list index.
+
+    Examples
+    --------
+    >>> _option_key(["qp", "max_iter"]), _option_key(["q", 1, 1]), _option_key(["kx"])
+    ('qp.max_iter', 'q', 'kx')
+    """
+    keys = []
+    for part in path:
+        if isinstance(part, int):
+            break
+        keys.append(part)
+    return ".".join(keys)
+
+
 def _applies(location: str, controller: str) -> bool:
     """Whether an axis at ``location`` changes runs of ``controller``."""
     return not location.startswith("controllers.") or location.split(".")[1] == controller
-
-
-def _grid_values(axis: Axis) -> list[Any]:
-    if axis.values is not None:
-        return list(axis.values)
-    if axis.linspace is not None:
-        start, stop, count = axis.linspace
-        return [float(v) for v in np.linspace(start, stop, int(count))]
-    return []
-
-
-def _axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
-    where = f"axes[{i}]"
-    given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
-    if len(given) != 1:
-        what = "none" if not given else " and ".join(given)
-        return [Problem(source, where, f"give exactly one of values, linspace or random (got {what})")]
-    if axis.values is not None and not axis.values:
-        return [Problem(source, f"{where}.values", "empty axis: give at least one value")]
-    if axis.linspace is not None:
-        count = axis.linspace[2]
-        if count != int(count) or count < 1:
-            return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
-    if axis.random is not None:
-        out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
-               for b in ("low", "high") if getattr(axis, b) is None]
-        if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
-            out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
-        return out
-    if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
-        return [Problem(source, where, "low/high only apply to a random axis")]
-    return []
 
 
 def _relocate(exc: InputError, source: str, where: str) -> list[Problem]:
@@ -195,7 +210,12 @@ def _column_value(value: Any) -> Any:
 
 
 def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
-    """Check ``spec`` completely and expand it into tasks (raises one :class:`InputError`)."""
+    """Check ``spec`` completely and prepare its tasks (raises one :class:`InputError`).
+
+    The size of the sweep is computed from the spec before anything is built and refused above
+    :data:`MAX_RUNS`; every location, every fixed value and every axis value (alone) is checked by
+    building a scenario and the controllers it touches. The tasks themselves are made lazily by
+    :meth:`Plan.iter_tasks`, so ``--limit`` never materialises the whole grid."""
     s, source = spec.spec, str(spec.path)
     names = list(dict.fromkeys(controllers or s.controllers))
     problems: list[Problem] = []
@@ -207,7 +227,14 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     if not spec.scenario_path.exists():
         problems.append(Problem(source, "scenario", f"file not found: {spec.scenario_path}"))
     for i, a in enumerate(s.axes):
-        problems += _axis_problems(i, a, source)
+        problems += axis_problems(i, a, source)
+    problems += report_problems(spec, source)
+    if not any(p.location.endswith(".linspace") for p in problems):
+        total, product = count_runs(spec, names)
+        if total > MAX_RUNS:
+            problems.append(Problem(source, "axes" if s.axes else "samples",
+                                    f"the sweep asks for {product} = {total:,} runs; at most {MAX_RUNS:,} runs per sweep "
+                                    "(docs/sweeps.md): split it into several sweeps or use fewer values"))
     if problems:
         raise InputError(problems)
     loaded = load_scenario(spec.scenario_path)
@@ -225,54 +252,67 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     if problems:
         raise InputError(problems)
     fixed = list(s.set.items())
-    grid = [(i, a) for i, a in enumerate(s.axes) if not a.is_random]
-    rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
-    # Each value alone: a wrong type or a refused option is located at its own item.
-    for key, value in s.set.items():
-        problems += _probe(app, [(key, value)], names, source, f'set."{key}"')
+    with RunFiles() as files:
+        # Each value alone: a wrong type or a refused option is located at its own item.
+        for key, value in s.set.items():
+            problems += _probe(app, [(key, value)], names, source, f'set."{key}"', files)
+        if problems:
+            raise InputError(list(dict.fromkeys(problems)))
+        for i, a in enumerate(s.axes):
+            probes = list(enumerate(axis_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
+            for j, value in probes:
+                where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
+                    (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
+                problems += _probe(app, fixed + [(a.location, value)], names, source, where, files)
+        problems += _probe(app, fixed, names, source, "set", files, every=True) if not problems else []
     if problems:
         raise InputError(list(dict.fromkeys(problems)))
-    for i, a in enumerate(s.axes):
-        probes = list(enumerate(_grid_values(a))) if not a.is_random else [("low", a.low), ("high", a.high - 1 if a.random == "integers" else a.high)]  # type: ignore[operator]
-        for j, value in probes:
-            where = f"axes[{i}].values[{j}]" if isinstance(j, int) and a.values is not None else \
-                (f"axes[{i}].linspace" if isinstance(j, int) else f"axes[{i}].{j}")
-            problems += _probe(app, fixed + [(a.location, value)], names, source, where)
-    problems += _probe(app, fixed, names, source, "set", every=True) if not problems else []
-    if problems:
-        raise InputError(list(dict.fromkeys(problems)))
-    tasks: list[Task] = []
-    cells = list(itertools.product(*[_grid_values(a) for _, a in grid]))
-    point = 0
-    for cell in cells:
-        for smp in range(s.samples):
-            axes_seq, dist_seq = np.random.SeedSequence([s.seed, smp]).spawn(2)
-            assign = fixed + [(a.location, v) for (_, a), v in zip(grid, cell)] + _draw(rand, np.random.default_rng(axes_seq))
-            try:
-                sc, options, files = app.apply(assign, int(dist_seq.generate_state(1)[0]))
-            except InputError as exc:
-                raise InputError(_relocate(exc, source, f"point {point} ({dict(assign)})")) from None
-            swept = list(zip(grid + rand, assign[len(fixed):]))
-            for c in names:
-                values = {a.column: _column_value(v) for (_, a), (_, v) in swept if _applies(a.location, c)}
-                rid = run_id(sc, c, options[c], files[c])
-                tasks.append(Task(rid, point, smp, c, sc, options[c], files[c], values, str(loaded.path), loaded.sha256))
-            point += 1
     what = s.model_dump(mode="json", exclude={"name", "description", "notes", "report"})  # presentation is not in the key
     key = sha256_text(json.dumps({"spec": what, "controllers": names, "scenario": loaded.sha256,
                                   "files": sha256_text(json.dumps(app.files, sort_keys=True))}, sort_keys=True))
-    unique: dict[str, Task] = {}
-    for t in tasks:  # a point that differs only in another controller's option is the same run
-        unique.setdefault(t.run_id, t)
-    tasks = list(unique.values())
-    return Plan(spec, tasks, [a.column for a in s.axes], key, names)
+    return Plan(spec, [a.column for a in s.axes], key, names, count_runs(spec, names)[0], _Expansion(app, loaded, names))
+
+
+class _Expansion:
+    """The grid × samples × controllers of a checked spec, expanded one task at a time."""
+
+    def __init__(self, app: _Applier, loaded: Any, names: list[str]):
+        self.app, self.loaded, self.names = app, loaded, names
+
+    def __iter__(self) -> Iterator[Task]:
+        app, s, source = self.app, self.app.spec.spec, self.app.source
+        fixed = list(s.set.items())
+        grid = [(i, a) for i, a in enumerate(s.axes) if not a.is_random]
+        rand = [(i, a) for i, a in enumerate(s.axes) if a.is_random]
+        seen: set[str] = set()   # a point that differs only in another controller's option is the same run
+        point = 0
+        for cell in itertools.product(*[axis_values(a) for _, a in grid]):
+            for smp in range(s.samples):
+                axes_seq, dist_seq = np.random.SeedSequence([s.seed, smp]).spawn(2)
+                assign = fixed + [(a.location, v) for (_, a), v in zip(grid, cell)] + _draw(rand, np.random.default_rng(axes_seq))
+                swept = list(zip(grid + rand, assign[len(fixed):]))
+                try:
+                    sc, options, files = app.apply(assign, int(dist_seq.generate_state(1)[0]))
+                    error = ""
+                except InputError as exc:   # this combination of valid values is not: recorded, the rest go on
+                    sc, options, files = app.base, {c: {} for c in self.names}, {c: {} for c in self.names}
+                    error = "InputError: " + " | ".join(str(p) for p in _relocate(exc, source, f"point {point} ({dict(assign)})"))
+                for c in self.names:
+                    values = {a.column: _column_value(v) for (_, a), (_, v) in swept if _applies(a.location, c)}
+                    rid = run_id(sc, c, options[c], files[c]) if not error else \
+                        sha256_text(json.dumps(["invalid point", assign, c], sort_keys=True, default=str))[:16]
+                    if rid not in seen:
+                        seen.add(rid)
+                        yield Task(rid, point, smp, c, sc, options[c], files[c], values, str(self.loaded.path),
+                                   self.loaded.sha256, error)
+                point += 1
 
 
 def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], source: str, where: str,
-           every: bool = False) -> list[Problem]:
+           files: RunFiles, every: bool = False) -> list[Problem]:
     """Problems of one assignment: the scenario must validate and every controller must build."""
     try:
-        sc_data, options, files = app.apply(assign, None)
+        sc_data, options, texts = app.apply(assign, None)
     except InputError as exc:
         return _relocate(exc, source, where)
     sc = Scenario.model_validate(sc_data)
@@ -282,7 +322,7 @@ def _probe(app: _Applier, assign: list[tuple[str, Any]], names: list[str], sourc
     for c in names:
         if not every and c not in touched:
             continue
-        opts = dict(options[c], **{k: str(materialise(v)) for k, v in files[c].items()})
+        opts = files.options(options[c], texts[c])
         try:
             factory(c)(ControllerContext.for_scenario(sc, ref, opts, source=f"options of controller '{c}'"))
         except InputError as exc:
