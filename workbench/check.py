@@ -17,7 +17,7 @@ from workbench.files import read_toml
 #: kind → (top-level keys that identify it, "module:function" that checks it).
 KINDS: dict[str, tuple[tuple[str, ...], str]] = {
     "scenario": (("trajectory",), "workbench.check:check_scenario"),
-    "rulebase": (("inputs", "outputs", "rules"), "workbench.fuzzy.definition:check_file"),
+    "rulebase": (("inputs", "outputs", "rules"), "workbench.controllers.binding:check_file"),
     "mpc": (("horizon", "mpc"), "workbench.mpc.settings:check_file"),
     "report": (("report",), "workbench.report.spec:check_file"),
     "sweep": (("sweep",), "workbench.sweep.spec:check_file"),

@@ -21,8 +21,20 @@ class WorkbenchGroup(click.Group):
     """A click group that turns the workbench's own errors into located lines and exit status 2."""
 
     def invoke(self, ctx: click.Context) -> Any:
+        import warnings
+
         from workbench.errors import InputError, SimulationError
 
+        default_show = warnings.showwarning
+
+        def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+            # the workbench's own warnings (e.g. an old-form rule file) are one line for the user
+            if category.__module__.startswith("workbench"):
+                click.echo(f"note: {message}", err=True)
+            else:
+                default_show(message, category, *args, **kwargs)
+
+        warnings.showwarning = show
         try:
             return super().invoke(ctx)
         except InputError as exc:

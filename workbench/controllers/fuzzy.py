@@ -1,9 +1,11 @@
-"""The fuzzy tracking controller (paper section 4) driven by an editable TOML rule base.
+"""The fuzzy tracking controller (paper section 4): any fuzzy system, driven through its binding.
 
-Each output of the rule base drives one command: the command itself (``mode = "command"``) or a
-correction added to the feedforward (``mode = "correction"``: v = v_ref·cos e3 + Δv,
-ω = ω_ref + Δω). A command no output drives is the feedforward alone. Inputs read the signals
-range_error (ε_b), heading_error (ε_ϑ), e1, e2, e3, v_ref (S_r) and omega_ref (Ω_r).
+The rule base is a free-standing fuzzy system (:mod:`workbench.fuzzy`); its ``[binding]``
+(:mod:`workbench.controllers.binding`) says which controller signal each input reads and which
+command each output drives: the command itself (``mode = "command"``) or a correction added to
+the feedforward (``mode = "correction"``: v = v_ref·cos e3 + Δv, ω = ω_ref + Δω). A command no
+output drives is the feedforward alone. An unbound system is refused with a located message
+saying what binding is missing.
 
 Per step it records, as ``diag_*`` columns: ``no_rule_fired`` (how many outputs had no rule
 firing; the policy then decides: error / hold the previous value / the output's default) and
@@ -20,8 +22,8 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-import workbench
 from workbench.controllers import ControllerContext
+from workbench.controllers.binding import bind
 from workbench.errors import SimulationError
 from workbench.files import Definition, sha256_file, validate
 from workbench.robot import Pose
@@ -33,7 +35,8 @@ class FuzzyOptions(Definition):
     """Options of the fuzzy controller (``--rulebase``, ``--engine``, ``--set fuzzy.KEY=VALUE``)."""
 
     rulebase: str | None = Field(None, description="rule file (.toml or .fis); default rulebases/paper.toml")
-    engine: Literal["fast", "skfuzzy"] = Field("fast", description="verified fast evaluator or scikit-fuzzy itself")
+    engine: Literal["fast", "exact", "skfuzzy"] = Field(
+        "fast", description="lookup tables (fast), exact NumPy inference, or scikit-fuzzy itself")
     no_rule_fired: Literal["error", "hold", "default"] | None = Field(
         None, description="override the rule base's inference.no_rule_fired policy")
     firing_diagnostics: bool = Field(False, description="record the strongest rule of each output per step")
@@ -42,29 +45,15 @@ class FuzzyOptions(Definition):
 def default_rulebase() -> Path:
     """``rulebases/paper.toml`` in the working folder, else the copy shipped next to the package."""
     local = Path("rulebases/paper.toml")
-    return local if local.exists() else Path(workbench.__file__).resolve().parents[1] / "rulebases/paper.toml"
-
-
-#: Fast engines already compiled in this process, by rule-base content. A FastEngine holds only
-#: immutable tables, so runs of the same rule base (several scenarios in one report, sweep points)
-#: share one instead of tabulating again (the tables take most of a fast controller's build time).
-_FAST_ENGINES: dict[str, Any] = {}
+    return local if local.exists() else Path(__file__).resolve().parents[2] / "rulebases/paper.toml"
 
 
 def make_engine(rb: Any, engine: str, source: str) -> Any:
-    """The named inference engine for rule base ``rb`` (fast engines shared by content)."""
-    if engine == "skfuzzy":
-        from workbench.fuzzy.build import SkfuzzyEngine
+    """The named inference engine for rule base ``rb`` (see :mod:`workbench.fuzzy.engines`; fast
+    engines shared by content in this process and their tables kept on disk)."""
+    from workbench.fuzzy.engines import make_engine as make
 
-        return SkfuzzyEngine(rb, source)
-    from workbench.fuzzy.fast import FastEngine
-
-    key = rb.model_dump_json()
-    if key not in _FAST_ENGINES:
-        if len(_FAST_ENGINES) >= 64:
-            _FAST_ENGINES.pop(next(iter(_FAST_ENGINES)))
-        _FAST_ENGINES[key] = FastEngine(rb)
-    return _FAST_ENGINES[key]
+    return make(rb, engine, source)
 
 
 class FuzzyController:
@@ -72,10 +61,12 @@ class FuzzyController:
 
     name = "fuzzy"
 
-    def __init__(self, rb: Any, engine: Any, policy: str, path: Path, firing: bool = False):
+    def __init__(self, rb: Any, engine: Any, policy: str, path: Path, firing: bool = False, binding: Any = None):
         self.rulebase, self.engine, self.policy, self.firing = rb, engine, policy, firing
-        self._inputs = [(n, d.signal, d.universe[0], d.universe[1]) for n, d in rb.inputs.items()]
-        self._outputs = [(n, d.command, d.mode, d.default) for n, d in rb.outputs.items()]
+        binding = binding if binding is not None else bind(rb, str(path), policy)
+        self._inputs = [(n, binding.inputs[n], d.universe[0], d.universe[1]) for n, d in rb.inputs.items()]
+        self._outputs = [(n, binding.outputs[n].command, binding.outputs[n].mode, binding.outputs[n].default)
+                         for n in rb.outputs]
         names = ["no_rule_fired", "inputs_clipped"]
         if firing:
             for n in rb.outputs:
@@ -127,18 +118,13 @@ class FuzzyController:
 
 
 def make_fuzzy(ctx: ControllerContext) -> FuzzyController:
-    """Factory: load, check and build the rule base named in ``ctx.options`` (once per run)."""
-    from workbench.fuzzy.definition import load
+    """Factory: load, check, bind and build the rule base named in ``ctx.options`` (once per run)."""
+    from workbench.fuzzy.io import load
 
     opts = validate(FuzzyOptions, dict(ctx.options), ctx.source)
     path = Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
     rb = load(path)
-    policy = opts.no_rule_fired or rb.inference.no_rule_fired
-    if policy == "default":
-        from workbench.errors import InputError, Problem
-
-        missing = [n for n, d in rb.outputs.items() if d.default is None]
-        if missing:
-            raise InputError([Problem(str(path), f"outputs.{n}.default", "required when no_rule_fired = 'default'")
-                              for n in missing])
-    return FuzzyController(rb, make_engine(rb, opts.engine, str(path)), policy, path, opts.firing_diagnostics)
+    policy = opts.no_rule_fired
+    binding = bind(rb, str(path), policy)
+    policy = policy or binding.no_rule_fired
+    return FuzzyController(rb, make_engine(rb, opts.engine, str(path)), policy, path, opts.firing_diagnostics, binding)

@@ -2,30 +2,38 @@
 
 For every output system with one or two inputs, the exact evaluator
 (:mod:`workbench.fuzzy.inference`, which replicates scikit-fuzzy) is tabulated on a grid that
-contains every sample of the input universes, refined ``inference.lookup_refinement`` times
-(at least :data:`MIN_REFINEMENT_1D` times for one input; fewer when the grid would exceed
-:data:`MAX_TABLE_POINTS`). A step interpolates the table
-(linear or bilinear) in plain Python. Table points where no rule fires hold NaN; a cell with a
-NaN corner is evaluated exactly, so "no rule fired" is never interpolated away. The worst-case
-interpolation error is measured at build time on the cell centres (all of them in 1-D; in 2-D
-a deterministic sample of cells, at the centre and at one random point inside each) and
-reported as ``error_bound``. Systems with more inputs are
-evaluated exactly on every call.
+contains every sample of the input universes, refined ``inference.lookup_refinement`` times (at
+least :data:`MIN_REFINEMENT_1D` times for one input). Fewer refinements are used when the table
+would exceed :data:`MAX_TABLE_POINTS` points or :data:`MAX_TABLE_WORK` (points × output samples,
+which is what building costs); a system whose unrefined table is still too big, or that has
+more inputs, is evaluated exactly on every call. Table points where no rule fires hold NaN; a
+point whose cell has a NaN corner is evaluated exactly, so "no rule fired" is never
+interpolated away.
+
+Two interpolations of the same table exist: :func:`lookup`, plain Python for the one-point hot
+path of a control step, and :func:`interpolate`, NumPy for arrays. The error bound is measured
+with :func:`interpolate` against the exact evaluator, at three points inside every cell of a
+one-input table and at the centre and two random points of :data:`BOUND_SAMPLES` cells of a
+two-input table: it is a measurement, not a guarantee (``docs/rulebases.md``). Tests check both
+interpolations against SciPy's ``RegularGridInterpolator``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from workbench.fuzzy.definition import RuleBase
-from workbench.fuzzy.inference import System, compile_systems, evaluate, evaluate_many
+from workbench.fuzzy.exact import explain_exact
+from workbench.fuzzy.inference import System, compile_systems, evaluate, values_and_activations
 
 #: largest table (grid points) built for one system.
 MAX_TABLE_POINTS = 250_000
+#: largest (table + bound points) × output samples of one table: keeps every build to seconds.
+MAX_TABLE_WORK = 30_000_000
 #: single-input tables are cheap: they are refined at least this much.
 MIN_REFINEMENT_1D = 16
 #: cells checked for the error bound of a 2-D table.
@@ -34,7 +42,8 @@ BOUND_SAMPLES = 3_000
 
 @dataclass
 class Table:
-    """A tabulated system: grid axes, values (flat, row-major, NaN where no rule fired) and bound."""
+    """A tabulated system: grid axes (start, step, size), values (flat, row-major, NaN where no
+    rule fired) and the measured error bound [output units]."""
 
     lo: tuple[float, ...]
     step: tuple[float, ...]
@@ -43,51 +52,78 @@ class Table:
     error_bound: float
 
 
-def build_table(system: System, refinement: int) -> Table | None:
-    """Tabulate ``system`` (one or two inputs), or None when it has more inputs."""
+def _bound_points(axes: list[np.ndarray]) -> list[np.ndarray]:
+    if len(axes) == 1:
+        a = axes[0]
+        return [np.concatenate([a[:-1] + f * (a[1:] - a[:-1]) for f in (0.25, 0.5, 0.75)])]
+    rng = np.random.default_rng(0)
+    k = min(BOUND_SAMPLES, (len(axes[0]) - 1) * (len(axes[1]) - 1))
+    out = []
+    for a in axes:
+        i = rng.integers(0, len(a) - 1, k)
+        lo, width = a[i], a[i + 1] - a[i]
+        out.append(np.concatenate([lo + 0.5 * width, lo + rng.random(k) * width, lo + rng.random(k) * width]))
+    return out
+
+
+def plan_refinement(system: System, refinement: int) -> int:
+    """The refinement a table of ``system`` is built with (0: no table), within the limits."""
     dims = len(system.inputs)
     if dims not in (1, 2):
-        return None
-    n0 = len(system.in_universe[0])
+        return 0
+    width = len(system.out_universe) + 2 * len(system.used) if system.kind == "mamdani" else 2
     if dims == 1:
         refinement = max(refinement, MIN_REFINEMENT_1D)
-    while refinement > 1 and ((n0 - 1) * refinement + 1) ** dims > MAX_TABLE_POINTS:
+
+    def cost(r: int) -> tuple[int, int]:
+        points = math.prod((len(u) - 1) * r + 1 for u in system.in_universe)
+        bound = 3 * (points - 1) if dims == 1 else 3 * BOUND_SAMPLES
+        return points, (points + bound) * width
+
+    while refinement >= 1:
+        points, work = cost(refinement)
+        if points <= MAX_TABLE_POINTS and work <= MAX_TABLE_WORK:
+            return refinement
         refinement -= 1
-    axes = [np.linspace(u[0], u[-1], (len(u) - 1) * refinement + 1) for u in system.in_universe]
-    if math.prod(len(a) for a in axes) > MAX_TABLE_POINTS:
+    return 0
+
+
+def build_table(system: System, refinement: int) -> Table | None:
+    """Tabulate ``system`` (one or two inputs, within the limits), or None."""
+    r = plan_refinement(system, refinement)
+    if r == 0:
         return None
+    axes = [np.linspace(u[0], u[-1], (len(u) - 1) * r + 1) for u in system.in_universe]
     mesh = np.meshgrid(*axes, indexing="ij")
-    values = evaluate_many(system, [m.ravel() for m in mesh]).tolist()
+    values = values_and_activations(system, [m.ravel() for m in mesh])[0]
     table = Table(tuple(float(a[0]) for a in axes), tuple(float(a[1] - a[0]) for a in axes),
-                  tuple(len(a) for a in axes), values, 0.0)
-    table.error_bound = _bound(system, table, axes)
+                  tuple(len(a) for a in axes), values.tolist(), 0.0)
+    points = _bound_points(axes)
+    exact = values_and_activations(system, points)[0]
+    approx = interpolate(table, points)
+    ok = np.isfinite(exact) & np.isfinite(approx)
+    table.error_bound = float(np.max(np.abs(exact[ok] - approx[ok]), initial=0.0))
     return table
 
 
-def _bound(system: System, table: Table, axes: list[np.ndarray]) -> float:
-    """Max |table − exact| at cell centres (all of them in 1-D; in 2-D a fixed sample of cells, at
-    their centres and at one random point inside each)."""
-    if len(axes) == 1:
-        points = [((axes[0][:-1] + axes[0][1:]) / 2.0)]
-    else:
-        rng = np.random.default_rng(0)
-        k = min(BOUND_SAMPLES, (len(axes[0]) - 1) * (len(axes[1]) - 1))
-        i = rng.integers(0, len(axes[0]) - 1, k)
-        j = rng.integers(0, len(axes[1]) - 1, k)
-        u, v = rng.random(k), rng.random(k)   # centres of k cells and k points anywhere in cells
-        points = [np.concatenate([(axes[0][i] + axes[0][i + 1]) / 2.0, axes[0][i] + u * (axes[0][i + 1] - axes[0][i])]),
-                  np.concatenate([(axes[1][j] + axes[1][j + 1]) / 2.0, axes[1][j] + v * (axes[1][j + 1] - axes[1][j])])]
-    exact = evaluate_many(system, points)
-    worst = 0.0
-    for k in range(points[0].size):
-        approx = lookup(table, [float(p[k]) for p in points])
-        if math.isfinite(exact[k]) and math.isfinite(approx):
-            worst = max(worst, abs(float(exact[k]) - approx))
-    return worst
+def interpolate(table: Table, x: Sequence[np.ndarray]) -> np.ndarray:
+    """Linear (1-D) or bilinear (2-D) interpolation of ``table`` at arrays of points inside the
+    universes; NaN where a corner is NaN."""
+    vals = np.asarray(table.values)
+    pos = [(np.asarray(xi, dtype=float) - lo) / st for xi, lo, st in zip(x, table.lo, table.step)]
+    idx = [np.clip(p.astype(int), 0, n - 2) for p, n in zip(pos, table.size)]
+    frac = [p - i for p, i in zip(pos, idx)]
+    if len(table.size) == 1:
+        a, b = vals[idx[0]], vals[idx[0] + 1]
+        return np.asarray(a + frac[0] * (b - a))
+    n1 = table.size[1]
+    k = idx[0] * n1 + idx[1]
+    f, g = frac
+    return np.asarray((vals[k] * (1 - g) + vals[k + 1] * g) * (1 - f) + (vals[k + n1] * (1 - g) + vals[k + n1 + 1] * g) * f)
 
 
 def lookup(table: Table, x: Sequence[float]) -> float:
-    """Interpolate ``table`` at ``x`` (already inside the universes); NaN if a corner is NaN."""
+    """Interpolate ``table`` at one point ``x`` (already inside the universes); NaN if a corner is NaN."""
     vals = table.values
     if len(table.size) == 1:
         n = table.size[0]
@@ -108,18 +144,20 @@ def lookup(table: Table, x: Sequence[float]) -> float:
 
 
 class FastEngine:
-    """The default engine: lookup tables (1–2 inputs) or exact NumPy inference, same result as scikit-fuzzy."""
+    """Lookup tables (1–2 inputs) or exact inference: scikit-fuzzy's result within the table bound."""
 
     name = "fast"
 
-    def __init__(self, rb: RuleBase, tables: bool = True):
+    def __init__(self, rb: RuleBase, tables: bool | list[Table | None] = True):
         self.rulebase = rb
         self.systems = compile_systems(rb)
-        self.tables = [build_table(s, rb.inference.lookup_refinement) if tables else None for s in self.systems]
-        self._plan = []
+        if isinstance(tables, list):
+            self.tables = tables
+        else:
+            self.tables = [build_table(s, rb.inference.lookup_refinement) if tables else None for s in self.systems]
+        self._plan = [(s.output, s.inputs, s.bounds, s, t) for s, t in zip(self.systems, self.tables)]
         self._line: list[tuple[str, str, float, float, float, int, list[float], System]] = []
         for s, t in zip(self.systems, self.tables):
-            self._plan.append((s.output, s.inputs, s.bounds, s, t))
             if t is not None and len(t.size) == 1:   # the hot path of single-input systems, inlined below
                 self._line.append((s.output, s.inputs[0], s.bounds[0][0], s.bounds[0][1], 1.0 / t.step[0],
                                    t.size[0] - 2, t.values, s))
@@ -130,8 +168,7 @@ class FastEngine:
         """Measured table error per output [output units] (0 for exactly evaluated outputs)."""
         return {s.output: (t.error_bound if t else 0.0) for s, t in zip(self.systems, self.tables)}
 
-    def evaluate(self, values: Mapping[str, float]) -> dict[str, float]:
-        """Crisp outputs for ``values`` (input name → value); NaN where no rule fired."""
+    def _point(self, values: Mapping[str, float]) -> dict[str, float]:
         if self._all_lines:
             out = {}
             for output, name, lo, hi, inv, last, vals, system in self._line:
@@ -154,11 +191,22 @@ class FastEngine:
             out[output] = y
         return out
 
-    def explain(self, values: Mapping[str, float]) -> dict[str, tuple[float, dict[str, float]]]:
-        """Per output: exact crisp value (NaN if no rule fired) and each rule's activation."""
+    def evaluate(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        """Crisp outputs for ``values`` (input name → number or array); NaN where no rule fired."""
+        if all(isinstance(values[n], (int, float)) for n in self.rulebase.inputs if n in values):
+            return self._point(values)
+        shape = np.broadcast_shapes(*(np.shape(values[n]) for n in self.rulebase.inputs))
         out = {}
-        for output, inputs, bounds, system, _ in self._plan:
-            x = [min(max(float(values[n]), lo), hi) for n, (lo, hi) in zip(inputs, bounds)]
-            y, acts = evaluate(system, x)
-            out[output] = (y, {r.label: float(a) for r, a in zip(system.rules, acts)})
+        for output, inputs, bounds, system, table in self._plan:
+            xs = [np.clip(np.broadcast_to(np.asarray(values[n], dtype=float), shape).ravel(), lo, hi)
+                  for n, (lo, hi) in zip(inputs, bounds)]
+            y = interpolate(table, xs) if table is not None else np.full(xs[0].size if xs else 1, np.nan)
+            bad = np.isnan(y)
+            if bad.any():
+                y[bad] = values_and_activations(system, [x[bad] for x in xs])[0]
+            out[output] = y.reshape(shape)
         return out
+
+    def explain(self, values: Mapping[str, Any]) -> dict[str, tuple[Any, dict[str, Any]]]:
+        """Per output: exact crisp values (NaN if no rule fired) and each rule's activation."""
+        return explain_exact(self.systems, values)

@@ -1,11 +1,32 @@
-"""MATLAB Fuzzy Logic Toolbox ``.fis`` interchange (Mamdani, the shapes of :mod:`~workbench.fuzzy.membership`).
+"""MATLAB Fuzzy Logic Toolbox ``.fis`` interchange: Mamdani and Sugeno, every shape, any names.
 
-Import maps MATLAB's parameter order to ours (gaussmf [sigma c] → [c sigma], gauss2mf
-[s1 c1 s2 c2] → [c1 s1 c2 s2], sigmf [a c] → [c a]) and binds variables by name: an input
-named like a controller signal (range_error, heading_error, e1, e2, e3, v_ref, omega_ref) reads
-it; an output named ``v`` or ``omega`` drives that command, ``dv`` or ``domega`` corrects it. What ``.fis`` cannot hold (units,
-descriptions, correction mode, defaults, resolution, no-rule-fired policy) takes our defaults on
-import and is dropped on export.
+Import reads ``[System]``, ``[Input<i>]``, ``[Output<i>]`` and ``[Rules]`` (CRLF or LF line
+ends, a UTF-8 BOM, quoted names with spaces, ``%`` comments outside quotes, keys this module does
+not use are skipped) and maps MATLAB's parameter order to ours (scikit-fuzzy's):
+
+============ ======================= ==========================
+shape        MATLAB                  ours
+============ ======================= ==========================
+gaussmf      [sigma c]               [c sigma]
+gauss2mf     [s1 c1 s2 c2]           [c1 s1 c2 s2]
+sigmf        [a c] (slope, centre)   [c a]
+dsigmf       [a1 c1 a2 c2]           [c1 a1 c2 a2]
+psigmf       [a1 c1 a2 c2]           [c1 a1 c2 a2]
+others       as MATLAB               (trimf, trapmf, gbellmf, pimf, smf, zmf)
+============ ======================= ==========================
+
+Sugeno outputs hold ``'constant',[z]`` and ``'linear',[p1 ... pn c]`` terms. A rule line
+``i1 i2 ..., o1 ... (w) : c`` gives 1-based term indices (0 = not used, negative = NOT), the
+weight and the connective (1 = AND, 2 = OR). A ``.fis`` system is free-standing: it has no
+``[binding]`` (the robot controller binds variables named like its signals by name).
+
+What ``.fis`` cannot hold is refused before anything is written (:func:`fis_problems`): names
+that are not printable ASCII or contain ``'`` or ``%``, hedges other than NOT, and operators
+MATLAB does not have (``bounded_difference``, ``bounded_sum``). Annotations it has no place for
+(units, descriptions, author, notes, resolutions, lookup refinement, rule labels, the binding)
+are dropped and listed by :func:`fis_dropped`. MATLAB's ``sum`` and ``probor`` aggregations add
+the rules' implied sets point by point; scikit-fuzzy (and so every engine here) accumulates the
+activations of each output term and then takes the max over terms: for ``max`` both agree.
 """
 
 from __future__ import annotations
@@ -15,38 +36,50 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import InputError, Problem, unknown_name
-
-from workbench.fuzzy.definition import SIGNALS, RuleBase, _validated, parse_clause
+from workbench.fuzzy.definition import MAX_INPUTS, MAX_RULES, MAX_TERMS, RuleBase, from_data, name_problem
 from workbench.fuzzy.membership import SHAPES
 
 #: MATLAB parameter order → ours, as index permutations (shapes not listed keep their order).
-TO_OURS: dict[str, tuple[int, ...]] = {"gaussmf": (1, 0), "gauss2mf": (1, 0, 3, 2), "sigmf": (1, 0)}
-METHODS = {  # (fis key, our key, fis name → our name)
+TO_OURS: dict[str, tuple[int, ...]] = {"gaussmf": (1, 0), "gauss2mf": (1, 0, 3, 2), "sigmf": (1, 0),
+                                       "dsigmf": (1, 0, 3, 2), "psigmf": (1, 0, 3, 2)}
+#: (fis key, our key, fis name → our name)
+METHODS = {
     "AndMethod": ("and", {"min": "min", "prod": "product"}),
     "OrMethod": ("or", {"max": "max", "probor": "probabilistic_sum"}),
     "ImpMethod": ("implication", {"min": "min", "prod": "product"}),
     "AggMethod": ("aggregation", {"max": "max", "sum": "sum", "probor": "probabilistic_sum"}),
-    "DefuzzMethod": ("defuzzification", {m: m for m in ("centroid", "bisector", "mom", "som", "lom")}),
+    "DefuzzMethod": ("defuzzification", {m: m for m in ("centroid", "bisector", "mom", "som", "lom", "wtaver", "wtsum")}),
 }
-#: output name → (command, mode) on import.
-OUTPUT_NAMES = {"v": ("v", "command"), "omega": ("omega", "command"), "dv": ("v", "correction"),
-                "domega": ("omega", "correction")}
-_SECTION = re.compile(r"^\[(\w+)\]\s*$")
-_MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]\s*$")
-_RULE = re.compile(r"^([-\d.\s]+),([-\d.\s]+)\(([-\d.eE+\s]+)\)\s*:\s*(\d+)\s*$")
+_SECTION = re.compile(r"^\[(\w+)\]$")
+_MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]$")
+_RULE = re.compile(r"^([-\d.\s]+),([-\d.\s]+)\(([-\d.eE+\s]+)\)\s*:\s*(\d+)$")
+_OUTPUT_KINDS = (*SHAPES, "constant", "linear")
+
+
+def _strip_comment(line: str) -> str:
+    """``line`` without a ``%`` comment outside quotes."""
+    quoted = False
+    for i, ch in enumerate(line):
+        if ch == "'":
+            quoted = not quoted
+        elif ch == "%" and not quoted:
+            return line[:i]
+    return line
 
 
 def _sections(text: str, source: str) -> dict[str, tuple[int, dict[str, tuple[int, str]], list[tuple[int, str]]]]:
     """section → (line, key → (line, value), raw lines)."""
     out: dict[str, tuple[int, dict[str, tuple[int, str]], list[tuple[int, str]]]] = {}
     current = None
-    for no, raw in enumerate(text.splitlines(), 1):
-        line = raw.split("%")[0].strip() if not raw.strip().startswith("'") else raw.strip()
+    for no, raw in enumerate(text.removeprefix("\ufeff").splitlines(), 1):
+        line = _strip_comment(raw).strip()
         if not line:
             continue
         m = _SECTION.match(line)
         if m:
             current = m.group(1)
+            if current in out:
+                raise InputError(Problem(source, f"line {no}", f"section [{current}] appears twice (also line {out[current][0]})"))
             out[current] = (no, {}, [])
             continue
         if current is None:
@@ -55,143 +88,253 @@ def _sections(text: str, source: str) -> dict[str, tuple[int, dict[str, tuple[in
         if current != "Rules":
             key, sep, value = line.partition("=")
             if not sep:
-                raise InputError(Problem(source, f"line {no}", f"expected KEY=VALUE in [{current}], got {line!r}"))
+                raise InputError(Problem(source, f"line {no}", f"expected KEY=VALUE in [{current}], got {line[:80]!r}"))
             out[current][1][key.strip()] = (no, value.strip())
     return out
 
 
 def _str(v: str) -> str:
-    return v.strip().strip("'")
+    v = v.strip()
+    return v[1:-1] if len(v) >= 2 and v[0] == v[-1] == "'" else v
 
 
 def _nums(v: str, source: str, where: str) -> list[float]:
     try:
         return [float(x) for x in v.strip().strip("[]").replace(",", " ").split()]
     except ValueError:
-        raise InputError(Problem(source, where, f"expected numbers, got {v!r}")) from None
+        raise InputError(Problem(source, where, f"expected numbers, got {v[:80]!r}")) from None
 
 
-def loads_fis(text: str, source: str = "fis") -> RuleBase:
-    """Parse ``.fis`` text into a validated rule base (every located problem raised)."""
+def _count(secs: dict[str, Any], sec: str, key: str, source: str, most: int) -> int:
+    line, value = _get(secs, sec, key, source)
+    nums = _nums(value, source, f"line {line}")
+    if len(nums) != 1 or nums[0] != int(nums[0]) or not 0 <= nums[0]:
+        raise InputError(Problem(source, f"line {line}", f"{key} must be a whole number, got {value!r}"))
+    if nums[0] > most:
+        raise InputError(Problem(source, f"line {line}", f"{key}={int(nums[0])} is more than the {most} a rule base "
+                                                         "may have (docs/rulebases.md, limits)"))
+    return int(nums[0])
+
+
+def _get(secs: dict[str, Any], sec: str, key: str, source: str) -> tuple[int, str]:
+    if key not in secs[sec][1]:
+        raise InputError(Problem(source, f"[{sec}] {key}", "missing (file truncated?)"))
+    return secs[sec][1][key]  # type: ignore[no-any-return]
+
+
+def _variable(secs: dict[str, Any], sec: str, source: str, kinds: tuple[str, ...], problems: list[Problem],
+              where: dict[str, int]) -> tuple[str, dict[str, Any], list[str]]:
+    """(name, variable data, term names by index — duplicates kept, so indices stay right)."""
+    if sec not in secs:
+        raise InputError(Problem(source, f"[{sec}]", "missing section (file truncated?)"))
+    line, raw = _get(secs, sec, "Name", source)
+    name = _str(raw)
+    msg = name_problem(name)
+    if msg:
+        problems.append(Problem(source, f"line {line}", f"name {name!r} {msg}"))
+    rng_line, rng = _get(secs, sec, "Range", source)
+    universe = _nums(rng, source, f"line {rng_line}")
+    terms: dict[str, Any] = {}
+    names: list[str] = []
+    seen: dict[str, int] = {}
+    group = "inputs" if sec.startswith("Input") else "outputs"
+    where[f"{group}.{name}"] = secs[sec][0]
+    for m in range(1, _count(secs, sec, "NumMFs", source, MAX_TERMS) + 1):
+        mline, value = _get(secs, sec, f"MF{m}", source)
+        mm = _MF.match(value)
+        if not mm:
+            raise InputError(Problem(source, f"line {mline}", f"expected 'NAME':'shape',[params], got {value[:80]!r}"))
+        tname, shape, params = mm.group(1), mm.group(2), _nums(mm.group(3), source, f"line {mline}")
+        names.append(tname)
+        if tname in seen:
+            problems.append(Problem(source, f"line {mline}", f"MF{m} of {sec} '{name}' repeats the term name '{tname}' "
+                                                             f"of line {seen[tname]}; term names must differ"))
+            continue
+        seen[tname] = mline
+        msg = name_problem(tname)
+        if msg:
+            problems.append(Problem(source, f"line {mline}", f"term name {tname!r} {msg}"))
+            continue
+        if shape not in kinds:
+            problems.append(Problem(source, f"line {mline}", unknown_name("membership shape", shape, kinds)))
+            continue
+        perm = TO_OURS.get(shape)
+        if perm and len(params) == len(perm):
+            params = [params[i] for i in perm]
+        terms[tname] = {"shape": shape, "params": params}
+        where[f"{group}.{name}.terms.{tname}"] = mline
+    return name, {"universe": universe, "terms": terms}, names
+
+
+def loads_fis(text: str, source: str = "fis") -> Any:
+    """Parse ``.fis`` text into a validated :class:`~workbench.fuzzy.system.FuzzySystem` (every
+    located problem raised at once)."""
+    from workbench.fuzzy.system import FuzzySystem
+
     secs = _sections(text, source)
     if "System" not in secs:
         raise InputError(Problem(source, "", "no [System] section: not a .fis file"))
-    _, system, _ = secs["System"]
-
-    def get(sec: str, key: str) -> tuple[int, str]:
-        if key not in secs[sec][1]:
-            raise InputError(Problem(source, f"[{sec}] {key}", "missing (file truncated?)"))
-        return secs[sec][1][key]
-
-    line, typ = get("System", "Type")
-    if _str(typ).lower() != "mamdani":
-        raise InputError(Problem(source, f"line {line}", f"Type {_str(typ)!r} is not supported; only Mamdani systems "
-                                                          "can be imported (Sugeno outputs are not fuzzy sets)"))
-    n_in, n_out, n_rules = (int(_nums(get("System", k)[1], source, f"[System] {k}")[0])
-                            for k in ("NumInputs", "NumOutputs", "NumRules"))
-    data: dict[str, Any] = {"name": _str(get("System", "Name")[1]), "inference": {},
+    system = secs["System"][1]
+    line, typ = _get(secs, "System", "Type", source)
+    kind = _str(typ).lower()
+    if kind not in ("mamdani", "sugeno"):
+        raise InputError(Problem(source, f"line {line}", f"Type {_str(typ)!r} is not supported; valid: mamdani, sugeno"))
+    n_in = _count(secs, "System", "NumInputs", source, MAX_INPUTS)
+    n_out = _count(secs, "System", "NumOutputs", source, MAX_INPUTS)
+    n_rules = _count(secs, "System", "NumRules", source, MAX_RULES)
+    line, raw_name = _get(secs, "System", "Name", source)
+    data: dict[str, Any] = {"name": _str(raw_name), "type": kind, "inference": {},
                             "description": f"imported from {Path(source).name}", "inputs": {}, "outputs": {}, "rules": []}
+    where: dict[str, int] = {"name": line}
+    problems: list[Problem] = []
+    msg = name_problem(data["name"])
+    if msg:
+        problems.append(Problem(source, f"line {line}", f"name {data['name']!r} {msg}"))
     for key, (ours, table) in METHODS.items():
         if key in system:
-            line, value = system[key]
+            mline, value = system[key]
+            if kind == "sugeno" and key in ("ImpMethod", "AggMethod"):
+                continue                       # fixed (prod, sum) in a Sugeno system
             if _str(value) not in table:
-                raise InputError(Problem(source, f"line {line}", unknown_name(key, _str(value), table)))
+                problems.append(Problem(source, f"line {mline}", unknown_name(key, _str(value), table)))
+                continue
             data["inference"][ours] = table[_str(value)]
-    problems: list[Problem] = []
+            where[f"inference.{ours}"] = mline
     names: dict[str, list[str]] = {"Input": [], "Output": []}
-    for kind, count in (("Input", n_in), ("Output", n_out)):
+    variables: dict[str, list[str]] = {"Input": [], "Output": []}
+    for sec_kind, count in (("Input", n_in), ("Output", n_out)):
+        kinds = tuple(SHAPES) if sec_kind == "Input" or kind == "mamdani" else ("constant", "linear")
         for k in range(1, count + 1):
-            sec = f"{kind}{k}"
-            if sec not in secs:
-                raise InputError(Problem(source, f"[{sec}]", "missing section (file truncated?)"))
-            name = _str(get(sec, "Name")[1])
-            rng = _nums(get(sec, "Range")[1], source, f"[{sec}] Range")
-            terms = {}
-            for m in range(1, int(_nums(get(sec, "NumMFs")[1], source, f"[{sec}] NumMFs")[0]) + 1):
-                line, value = get(sec, f"MF{m}")
-                mm = _MF.match(value)
-                if not mm:
-                    raise InputError(Problem(source, f"line {line}", f"expected 'NAME':'shape',[params], got {value!r}"))
-                tname, shape, params = mm.group(1), mm.group(2), _nums(mm.group(3), source, f"line {line}")
-                if shape not in SHAPES:
-                    problems.append(Problem(source, f"line {line}", unknown_name("membership shape", shape, SHAPES)))
-                    continue
-                perm = TO_OURS.get(shape)
-                if perm and len(params) == len(perm):
-                    params = [params[i] for i in perm]
-                terms[tname] = {"shape": shape, "params": params}
-            var: dict[str, Any] = {"universe": rng, "terms": terms}
-            if kind == "Input":
-                if name not in SIGNALS:
-                    problems.append(Problem(source, f"[{sec}] Name", f"input '{name}' does not name a controller signal; "
-                                                                     f"rename it to one of {', '.join(SIGNALS)}"))
-                var["signal"] = name
-                data["inputs"][name] = var
-            else:
-                if name not in OUTPUT_NAMES:
-                    problems.append(Problem(source, f"[{sec}] Name", f"output '{name}' must be named v, omega (the "
-                                                                     "command) or dv, domega (a correction of it)"))
-                var["command"], var["mode"] = OUTPUT_NAMES.get(name, ("v", "command"))
-                data["outputs"][name] = var
-            names[kind].append(name)
+            name, var, term_names = _variable(secs, f"{sec_kind}{k}", source, kinds, problems, where)
+            group = data["inputs" if sec_kind == "Input" else "outputs"]
+            if name in group or (sec_kind == "Output" and name in data["inputs"]):
+                problems.append(Problem(source, f"[{sec_kind}{k}] Name", f"variable name '{name}' is used twice"))
+            group[name] = var
+            variables[sec_kind].append(name)
+            names[sec_kind].append(term_names)  # type: ignore[arg-type]
     if "Rules" not in secs:
         raise InputError(Problem(source, "[Rules]", "missing section (file truncated?)"))
     rule_lines = secs["Rules"][2]
     if len(rule_lines) != n_rules:
         problems.append(Problem(source, "[Rules]", f"NumRules={n_rules} but {len(rule_lines)} rule lines (file truncated?)"))
-    for line, text in rule_lines:
-        rm = _RULE.match(text)
+    for line, text_ in rule_lines[:MAX_RULES]:
+        rm = _RULE.match(text_)
         if not rm:
-            problems.append(Problem(source, f"line {line}", f"expected 'i1 i2 ..., o1 ... (weight) : 1|2', got {text!r}"))
+            problems.append(Problem(source, f"line {line}", f"expected 'i1 i2 ..., o1 ... (weight) : 1|2', got {text_[:80]!r}"))
             continue
-        ins, outs = [int(float(x)) for x in rm.group(1).split()], [int(float(x)) for x in rm.group(2).split()]
+        try:
+            ins = [int(x) for x in rm.group(1).split()]
+            outs = [int(x) for x in rm.group(2).split()]
+        except ValueError:
+            problems.append(Problem(source, f"line {line}", "term indices must be whole numbers"))
+            continue
         if len(ins) != n_in or len(outs) != n_out:
-            problems.append(Problem(source, f"line {line}", f"expected {n_in} input and {n_out} output indices"))
+            problems.append(Problem(source, f"line {line}", f"expected {n_in} input and {n_out} output indices, got "
+                                                            f"{len(ins)} and {len(outs)}"))
             continue
-        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(rm.group(3)), "join": "and" if rm.group(4) == "1" else "or"}
-        for kind, idx, target in (("Input", ins, "if"), ("Output", outs, "then")):
+        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(rm.group(3)),
+                                "join": "and" if rm.group(4) == "1" else "or"}
+        if rm.group(4) not in ("1", "2"):
+            problems.append(Problem(source, f"line {line}", f"connective must be 1 (AND) or 2 (OR), got {rm.group(4)}"))
+        for sec_kind, idx, target in (("Input", ins, "if"), ("Output", outs, "then")):
             for k, i in enumerate(idx):
                 if i == 0:
                     continue
-                var = data["inputs" if kind == "Input" else "outputs"].get(names[kind][k])
-                tnames = list(var["terms"]) if var else []
+                tnames: list[str] = names[sec_kind][k]  # type: ignore[assignment]
                 if abs(i) > len(tnames):
-                    problems.append(Problem(source, f"line {line}", f"{kind.lower()} {k + 1} term index {i} is out of range "
-                                                                    f"1..{len(tnames)}"))
+                    problems.append(Problem(source, f"line {line}", f"{sec_kind.lower()} {k + 1} ('{variables[sec_kind][k]}') "
+                                                                    f"term index {i} is out of range 1..{len(tnames)}"))
                     continue
-                rule[target][names[kind][k]] = ("not " if i < 0 else "") + tnames[abs(i) - 1]
-        rule["label"] = f"rule_{len(data['rules']) + 1}"
+                if i < 0 and sec_kind == "Output":
+                    problems.append(Problem(source, f"line {line}", f"output {k + 1}: a negated consequent ({i}) has no "
+                                                                    "form here; write the rule with the complement term"))
+                    continue
+                rule[target][variables[sec_kind][k]] = ("not " if i < 0 else "") + tnames[abs(i) - 1]
+        if not rule["if"] or not rule["then"]:
+            problems.append(Problem(source, f"line {line}", "a rule needs at least one input and one output index"))
+            continue
+        where[f"rules[{len(data['rules'])}]"] = line
         data["rules"].append(rule)
     if problems:
         raise InputError(problems)
-    for r in data["rules"]:
-        del r["label"]
-    return _validated(data, source)
-
-
-def load_fis(path: str | Path) -> RuleBase:
-    """Read a ``.fis`` file (see :func:`loads_fis`)."""
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(Problem(str(path), "", "file not found")) from None
-    except UnicodeDecodeError:
-        raise InputError(Problem(str(path), "", "is not UTF-8 text")) from None
-    return loads_fis(text, str(path))
+        return from_data(data, source, FuzzySystem)
+    except InputError as exc:
+        raise InputError([_at_line(p, where) for p in exc.problems]) from None
+
+
+def _at_line(p: Problem, where: dict[str, int]) -> Problem:
+    """``p`` located at the ``.fis`` line its data location came from."""
+    best = max((k for k in where if p.location == k or p.location.startswith(k + ".") or p.location.startswith(k + "[")),
+               key=len, default=None)
+    return Problem(p.source, f"line {where[best]} ({p.location})" if best else p.location, p.message, p.severity)
 
 
 def _fmt(x: float) -> str:
     return repr(float(x)) if x != int(x) else str(int(x))
 
 
+def _fis_name(text: str) -> str:
+    """Why ``text`` cannot be a ``.fis`` name ("" when it can)."""
+    if not all(32 <= ord(c) < 127 for c in text):
+        return "is not printable ASCII"
+    if "'" in text or "%" in text:
+        return "contains ' or %"
+    return ""
+
+
+def fis_problems(rb: RuleBase, source: str = "argument OUT") -> list[Problem]:
+    """What of ``rb`` a ``.fis`` file cannot hold, each located in the rule base: refused before writing."""
+    out = []
+    named = [("name", rb.name)] + [(f"{g}.{n}", n) for g, group in (("inputs", rb.inputs), ("outputs", rb.outputs))
+                                   for n in group]
+    named += [(f"{g}.{n}.terms.{t}", t) for g, group in (("inputs", rb.inputs), ("outputs", rb.outputs))
+              for n, v in group.items() for t in v.terms]
+    for where, text in named:
+        msg = _fis_name(text)
+        if msg:
+            out.append(Problem(source, where, f".fis cannot hold the name {text!r}: it {msg}; rename it first"))
+    inf = rb.inference
+    for key, value in (("and", inf.and_), ("or", inf.or_)):
+        table = METHODS["AndMethod" if key == "and" else "OrMethod"][1]
+        if value not in table.values():
+            out.append(Problem(source, f"inference.{key}", f".fis (MATLAB) has no '{value}'; valid there: "
+                                                           f"{', '.join(table.values())}"))
+    for i, r in enumerate(rb.rules):
+        for name, text in r.if_.items():
+            if not rb.clause(name, text).negated_only:
+                out.append(Problem(source, f"rules[{i}].if.{name}", f".fis holds no hedges but NOT: '{text}'"))
+    return out
+
+
+def fis_dropped(rb: RuleBase) -> list[str]:
+    """What ``.fis`` has no place for and a conversion drops (annotations, sampling, the binding)."""
+    out = [k for k in ("author", "notes") if getattr(rb, k)]
+    variables = {**rb.inputs, **rb.outputs}
+    if any(v.unit or v.description for v in variables.values()):
+        out.append("units and descriptions")
+    if any(v.resolution for v in variables.values()) or "resolution" in rb.inference.model_fields_set:
+        out.append("resolutions")
+    if "lookup_refinement" in rb.inference.model_fields_set:
+        out.append("lookup_refinement")
+    if any(r.label for r in rb.rules):
+        out.append("rule labels")
+    if rb.binding is not None:
+        out.append("the [binding]")
+    return out
+
+
 def dumps_fis(rb: RuleBase) -> str:
-    """The rule base as ``.fis`` text (Mamdani)."""
+    """The rule base as ``.fis`` text (refused, located, when :func:`fis_problems` finds anything)."""
+    problems = fis_problems(rb, rb.name)
+    if problems:
+        raise InputError(problems)
     inf = rb.inference
     rev = {key: {v: k for k, v in table.items()} for key, (_, table) in METHODS.items()}
-    ours = {"AndMethod": inf.and_, "OrMethod": inf.or_, "ImpMethod": inf.implication,
-            "AggMethod": inf.aggregation, "DefuzzMethod": inf.defuzzification}
-    lines = ["[System]", f"Name='{rb.name}'", "Type='mamdani'", "Version=2.0", f"NumInputs={len(rb.inputs)}",
+    sugeno = rb.type == "sugeno"
+    ours = {"AndMethod": inf.and_, "OrMethod": inf.or_, "ImpMethod": "product" if sugeno else inf.implication,
+            "AggMethod": "sum" if sugeno else inf.aggregation, "DefuzzMethod": rb.defuzzification}
+    lines = ["[System]", f"Name='{rb.name}'", f"Type='{rb.type}'", "Version=2.0", f"NumInputs={len(rb.inputs)}",
              f"NumOutputs={len(rb.outputs)}", f"NumRules={len(rb.rules)}"]
     lines += [f"{k}='{rev[k][v]}'" for k, v in ours.items()]
     for kind, group in (("Input", rb.inputs), ("Output", rb.outputs)):
@@ -207,8 +350,8 @@ def dumps_fis(rb: RuleBase) -> str:
         ins = []
         for name, var in rb.inputs.items():
             if name in r.if_:
-                neg, term = parse_clause(r.if_[name])
-                ins.append(("-" if neg else "") + str(list(var.terms).index(term) + 1))
+                c = rb.clause(name, r.if_[name])
+                ins.append(("-" if c.hedges else "") + str(list(var.terms).index(c.term) + 1))
             else:
                 ins.append("0")
         outs = [str(list(var.terms).index(r.then[n]) + 1) if n in r.then else "0" for n, var in rb.outputs.items()]
@@ -216,4 +359,4 @@ def dumps_fis(rb: RuleBase) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["dumps_fis", "load_fis", "loads_fis"]
+__all__ = ["dumps_fis", "fis_dropped", "fis_problems", "loads_fis"]

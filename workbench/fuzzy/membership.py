@@ -15,10 +15,13 @@ sigmf    [b, c]                         centre b and slope c (c > 0 rises, c < 0
 smf      [a, b]                         S-curve rising from a (0) to b (1), a < b
 zmf      [a, b]                         Z-curve falling from a (1) to b (0), a < b
 pimf     [a, b, c, d]                   S from a to b, plateau b..c, Z from c to d
+dsigmf   [b1, c1, b2, c2]               sigmf(b1, c1) − sigmf(b2, c2) (centres b, slopes c)
+psigmf   [b1, c1, b2, c2]               sigmf(b1, c1) · sigmf(b2, c2)
 ======== ============================== ====================================================
 
-MATLAB's ``.fis`` orders a few of these differently (gaussmf [sigma c], sigmf [a c]); the
-conversion lives in :mod:`workbench.fuzzy.fis`.
+These are all eleven shapes of scikit-fuzzy 0.5.0's ``skfuzzy.membership``. MATLAB's ``.fis``
+orders a few of them differently (gaussmf [sigma c], gauss2mf [sigma1 c1 sigma2 c2], sigmf
+[a c], dsigmf and psigmf [a1 c1 a2 c2]); the conversion lives in :mod:`workbench.fuzzy.fis`.
 """
 
 from __future__ import annotations
@@ -52,6 +55,10 @@ def _sig(p: Sequence[float]) -> str:
     return "" if p[1] != 0 else "slope c must not be 0"
 
 
+def _sig2(p: Sequence[float]) -> str:
+    return "" if p[1] != 0 and p[3] != 0 else "slopes c1 and c2 must not be 0"
+
+
 @dataclass(frozen=True)
 class Shape:
     """A membership shape: parameter names and the rule their values must satisfy."""
@@ -73,6 +80,8 @@ SHAPES: dict[str, Shape] = {s.name: s for s in (
     Shape("smf", ("a", "b"), _strict),
     Shape("zmf", ("a", "b"), _strict),
     Shape("pimf", ("a", "b", "c", "d"), _ordered),
+    Shape("dsigmf", ("b1", "c1", "b2", "c2"), _sig2),
+    Shape("psigmf", ("b1", "c1", "b2", "c2"), _sig2),
 )}
 
 
@@ -94,20 +103,121 @@ def param_problem(shape: str, params: Sequence[float]) -> str:
     return f"{shape} parameters [{names}] {msg}, got {list(params)}" if msg else ""
 
 
+def _trimf(x: np.ndarray, a: float, b: float, c: float) -> np.ndarray:
+    y = np.zeros(len(x))
+    if a != b:
+        idx = (a < x) & (x < b)
+        y[idx] = (x[idx] - a) / float(b - a)
+    if b != c:
+        idx = (b < x) & (x < c)
+        y[idx] = (c - x[idx]) / float(c - b)
+    y[x == b] = 1
+    return y
+
+
+def _trapmf(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    y = np.ones(len(x))
+    idx = x <= b
+    y[idx] = _trimf(x[idx], a, b, b)
+    idx = x >= c
+    y[idx] = _trimf(x[idx], c, c, d)
+    y[(x < a) | (x > d)] = 0.0
+    return y
+
+
+def _gaussmf(x: np.ndarray, mean: float, sigma: float) -> np.ndarray:
+    return np.asarray(np.exp(-((x - mean) ** 2.0) / (2 * sigma ** 2.0)))
+
+
+def _gauss2mf(x: np.ndarray, m1: float, s1: float, m2: float, s2: float) -> np.ndarray:
+    y = np.ones(len(x))
+    i1, i2 = x <= m1, x > m2
+    y[i1] = _gaussmf(x[i1], m1, s1)
+    y[i2] = _gaussmf(x[i2], m2, s2)
+    return y
+
+
+def _gbellmf(x: np.ndarray, a: float, b: float, c: float) -> np.ndarray:
+    return np.asarray(1.0 / (1.0 + np.abs((x - c) / a) ** (2 * b)))
+
+
+def _sigmf(x: np.ndarray, b: float, c: float) -> np.ndarray:
+    return np.asarray(1.0 / (1.0 + np.exp(-c * (x - b))))
+
+
+def _rise(y: np.ndarray, x: np.ndarray, a: float, b: float, lower: np.ndarray, upper: np.ndarray) -> None:
+    """The S-curve from a (0) to b (1) on the points ``lower`` (first half) and ``upper`` (second)."""
+    y[lower] = 2.0 * ((x[lower] - a) / (b - a)) ** 2.0
+    y[upper] = 1 - 2.0 * ((x[upper] - b) / (b - a)) ** 2.0
+
+
+def _smf(x: np.ndarray, a: float, b: float) -> np.ndarray:
+    y = np.ones(len(x))
+    y[x <= a] = 0
+    _rise(y, x, a, b, (a <= x) & (x <= (a + b) / 2.0), ((a + b) / 2.0 <= x) & (x <= b))
+    return y
+
+
+def _zmf(x: np.ndarray, a: float, b: float) -> np.ndarray:
+    y = np.ones(len(x))
+    idx = (a <= x) & (x < (a + b) / 2.0)
+    y[idx] = 1 - 2.0 * ((x[idx] - a) / (b - a)) ** 2.0
+    idx = ((a + b) / 2.0 <= x) & (x <= b)
+    y[idx] = 2.0 * ((x[idx] - b) / (b - a)) ** 2.0
+    y[x >= b] = 0
+    return y
+
+
+def _pimf(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    y = np.ones(len(x))
+    y[x <= a] = 0
+    _rise(y, x, a, b, (a <= x) & (x <= (a + b) / 2.0), ((a + b) / 2.0 < x) & (x <= b))
+    idx = (c <= x) & (x < (c + d) / 2.0)
+    y[idx] = 1 - 2.0 * ((x[idx] - c) / (d - c)) ** 2.0
+    idx = ((c + d) / 2.0 <= x) & (x <= d)
+    y[idx] = 2.0 * ((x[idx] - d) / (d - c)) ** 2.0
+    y[x >= d] = 0
+    return y
+
+
+def _dsigmf(x: np.ndarray, b1: float, c1: float, b2: float, c2: float) -> np.ndarray:
+    return _sigmf(x, b1, c1) - _sigmf(x, b2, c2)
+
+
+def _psigmf(x: np.ndarray, b1: float, c1: float, b2: float, c2: float) -> np.ndarray:
+    return _sigmf(x, b1, c1) * _sigmf(x, b2, c2)
+
+
+#: shape name → NumPy function of (x, *params): scikit-fuzzy 0.5.0's formulas written again, so
+#: sampling a rule base needs no scikit-fuzzy import (tests hold them equal to the library's).
+FUNCTIONS: dict[str, Callable[..., np.ndarray]] = {
+    "trimf": _trimf, "trapmf": _trapmf, "gaussmf": _gaussmf, "gauss2mf": _gauss2mf, "gbellmf": _gbellmf,
+    "sigmf": _sigmf, "smf": _smf, "zmf": _zmf, "pimf": _pimf, "dsigmf": _dsigmf, "psigmf": _psigmf,
+}
+
+
 def sample(shape: str, params: Sequence[float], universe: np.ndarray) -> np.ndarray:
-    """The shape sampled on ``universe`` by scikit-fuzzy itself (membership in [0, 1]).
+    """The shape sampled on ``universe`` (membership in [0, 1]; NaN where the parameters divide by zero).
 
     Examples
     --------
     >>> sample("trimf", [0.0, 0.5, 1.0], np.linspace(0, 1, 5)).tolist()
     [0.0, 0.5, 1.0, 0.5, 0.0]
     """
+    x = np.asarray(universe, dtype=float)
+    with np.errstate(all="ignore"):
+        return np.asarray(FUNCTIONS[shape](x, *[float(p) for p in params]), dtype=float)
+
+
+def library_sample(shape: str, params: Sequence[float], universe: np.ndarray) -> np.ndarray:
+    """The shape sampled by scikit-fuzzy itself (the reference :func:`sample` is tested against)."""
     import skfuzzy
 
     x = np.asarray(universe, dtype=float)
     values = [float(p) for p in params]
     func = getattr(skfuzzy, shape)
-    return np.asarray(func(x, values) if SHAPES[shape].packed else func(x, *values), dtype=float)
+    with np.errstate(all="ignore"):
+        return np.asarray(func(x, values) if SHAPES[shape].packed else func(x, *values), dtype=float)
 
 
 def universe(lo: float, hi: float, resolution: int) -> np.ndarray:

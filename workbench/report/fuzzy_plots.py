@@ -90,6 +90,30 @@ def plot_activations(ax: Any, rules: list[tuple[str, float]]) -> Any:
     return bars
 
 
+def plot_rule_table(ax: Any, columns: list[str], rows: list[tuple[str, list[str], str]]) -> Any:
+    """Every rule as a row: the term of each variable it reads or concludes (blank when it does
+    not), its weight, and OR where its clauses are joined by or; returns the table."""
+    ax.axis("off")
+    labels = [f"{label} ({join})" if join == "or" else label for label, _, join in rows]
+    table = ax.table(cellText=[cells for _, cells, _ in rows] or [[""] * len(columns)], colLabels=columns,
+                     rowLabels=labels or [""], loc="upper center", cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8)
+    ax.set_title("rules (a row per rule: the term each variable is, blank where unused)", fontsize=9)
+    return table
+
+
+def safe_name(text: str) -> str:
+    """``text`` as part of a file name: letters, digits, ``_``, ``-`` and ``.`` kept, the rest ``_``.
+
+    Examples
+    --------
+    >>> safe_name("../range error ☃"), safe_name("v")
+    ('.._range_error__', 'v')
+    """
+    return "".join(c if (c.isascii() and c.isalnum()) or c in "_-." else "_" for c in text).lstrip(".") or "_"
+
+
 def _crowded(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
     """An x range to zoom into when most term peaks sit in a small part of the universe."""
     peaks = sorted(float(x[int(np.argmax(mf))]) for mf in terms.values())
@@ -111,7 +135,7 @@ def write_figures(data: Any, out: Path, svg: bool = False) -> list[Path]:
     paths = []
 
     def save(fig: Any, name: str) -> None:
-        path = out / f"{data.name}_{name}.png"
+        path = out / f"{safe_name(data.name)}_{safe_name(name)}.png"
         fig.savefig(path, dpi=110)
         if svg:
             fig.savefig(path.with_suffix(".svg"))
@@ -133,7 +157,20 @@ def write_figures(data: Any, out: Path, svg: bool = False) -> list[Path]:
         fig = new_figure(6, 4.5, left=0.9, top=0.35)
         plot_rule_matrix(fig.subplots(), m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
         save(fig, f"rules_{m['output']}")
+    table = getattr(data, "rule_table", None)
+    if table and table.get("rows"):
+        rows = table["rows"]
+        fig = new_figure(min(2.0 + 1.1 * len(table["columns"]), 16), 1.0 + 0.25 * len(rows), left=0.9, top=0.4)
+        plot_rule_table(fig.subplots(), table["columns"], rows)
+        save(fig, "rules")
     for f in data.firing:
+        if "grid" not in f:   # a Sugeno output: the activations alone
+            fig = new_figure(6, 3.6, left=1.6, top=0.35)
+            ax = fig.subplots()
+            plot_activations(ax, f["rules"])
+            ax.set_title(f"rule activations, {f['output']} = {f['value']:.4g}", fontsize=9)
+            save(fig, f"firing_{f['output']}")
+            continue
         fig = new_figure(10, 3.6, left=1.6, top=0.35)
         a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 2], "wspace": 0.35})
         plot_activations(a1, f["rules"])

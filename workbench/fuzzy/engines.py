@@ -1,0 +1,83 @@
+"""The inference engines by name: ``exact``, ``fast`` and ``skfuzzy``, and how they are built.
+
+=========== ===================================================================================
+engine      what it is
+=========== ===================================================================================
+exact       NumPy inference on every call (:mod:`~workbench.fuzzy.exact`): scikit-fuzzy's
+            Mamdani arithmetic replicated, and Sugeno; every combination of the file format
+fast        lookup tables over one- and two-input systems (:mod:`~workbench.fuzzy.fast`), exact
+            elsewhere; equal to ``exact`` within each table's measured bound
+skfuzzy     scikit-fuzzy 0.5.0 itself (:mod:`~workbench.fuzzy.skfuzzy`), the reference; refuses,
+            located, what the library cannot express (Sugeno, product implication, hedges)
+=========== ===================================================================================
+
+Every engine has ``name``, ``rulebase``, ``error_bounds`` (per output) and ``evaluate(values)`` /
+``explain(values)`` taking input name → number or NumPy array. Built fast engines are shared in
+this process and their tables kept on disk (:mod:`~workbench.fuzzy.cache`), both by rule-base
+content, so the next command, report or sweep point reuses them.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from workbench.errors import InputError, Problem, unknown_name
+from workbench.fuzzy.definition import RuleBase
+
+#: engine name → one-line description (the builders are below).
+ENGINES: dict[str, str] = {
+    "exact": "NumPy inference on every call (scikit-fuzzy's arithmetic; Sugeno)",
+    "fast": "lookup tables for one- and two-input systems, exact elsewhere",
+    "skfuzzy": "scikit-fuzzy 0.5.0 itself (Mamdani without hedges or product implication)",
+}
+#: fast engines built in this process, by rule-base content (at most 64 kept).
+_FAST: dict[str, Any] = {}
+
+
+def _exact(rb: RuleBase, source: str) -> Any:
+    from workbench.fuzzy.exact import ExactEngine
+
+    return ExactEngine(rb)
+
+
+def _skfuzzy(rb: RuleBase, source: str) -> Any:
+    from workbench.fuzzy.skfuzzy import SkfuzzyEngine
+
+    return SkfuzzyEngine(rb, source)
+
+
+def _fast(rb: RuleBase, source: str) -> Any:
+    from workbench.fuzzy import cache
+    from workbench.fuzzy.fast import FastEngine, build_table
+    from workbench.fuzzy.inference import compile_systems
+
+    key = cache.key(rb)
+    if key not in _FAST:
+        if len(_FAST) >= 64:
+            _FAST.pop(next(iter(_FAST)))
+        systems = compile_systems(rb)
+        tables = cache.load(rb, systems)
+        if tables is None:
+            tables = [build_table(s, rb.inference.lookup_refinement) for s in systems]
+            cache.store(rb, tables)
+        _FAST[key] = FastEngine(rb, tables)
+    return _FAST[key]
+
+
+_BUILDERS: dict[str, Callable[[RuleBase, str], Any]] = {"exact": _exact, "fast": _fast, "skfuzzy": _skfuzzy}
+
+
+def make_engine(rb: RuleBase, engine: str = "fast", source: str = "argument --engine") -> Any:
+    """The engine named ``engine`` for ``rb``; an unknown name lists the valid ones, and a rule
+    base the engine cannot evaluate is refused with the located reasons."""
+    if engine not in _BUILDERS:
+        raise InputError(Problem(source, "", unknown_name("engine", engine, ENGINES)))
+    return _BUILDERS[engine](rb, source)
+
+
+def has_tables(rb: RuleBase) -> bool:
+    """Whether the fast engine of ``rb`` is already built in this process or kept on disk."""
+    from workbench.fuzzy import cache
+
+    return cache.key(rb) in _FAST or (cache.folder() is not None and
+                                      (cache.folder() / "tables" / f"{cache.key(rb)}.npz").exists())  # type: ignore[operator]
