@@ -109,7 +109,7 @@ def eval_(rulebase: Path, values: tuple[str, ...], points: Path | None, out: Pat
             raise InputError(Problem("arguments", values[0], "give either INPUT=VALUE arguments or --points, not both"))
         _eval_points(rb, rulebase, points, out, firing, engine)
         return
-    result = evaluate_inputs(rb, parse_assignments(values, rb), engine, _angles(rb, rulebase))
+    result = evaluate_inputs(rb, parse_assignments(values, rb), engine, _angles(rb, rulebase), str(rulebase))
     if not explain:
         result.pop("activations")
     if as_json:
@@ -138,7 +138,7 @@ def _eval_points(rb: Any, rulebase: Path, points: Path, out: Path | None, firing
         check_writable_dir(out.parent, "argument --out")
     header, columns = read_points(points, rb)
     rows = len(next(iter(columns.values())))
-    results, wrapped, outside = evaluate_points(rb, columns, engine, firing, _angles(rb, rulebase))
+    results, wrapped, outside = evaluate_points(rb, columns, engine, firing, _angles(rb, rulebase), str(rulebase))
     for name, k in wrapped.items():
         if k:
             click.echo(f"note: {name} is an angle; {k} value(s) wrapped to (-pi, pi]", err=True)

@@ -166,3 +166,31 @@ def check_file(path: Path) -> list[Problem]:
         return found
     binding = bind(rb, str(path))
     return found + [p for p in binding_problems(rb, binding, str(path)) if p.severity == "warning"]
+
+
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "rulebase.schema.json"
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of rule files (for Taplo / Even Better TOML): the fuzzy system's model
+    (:class:`workbench.fuzzy.definition.RuleBase`) with its ``binding`` typed as :class:`Binding`."""
+    from workbench.fuzzy.definition import RuleBase
+
+    schema = RuleBase.model_json_schema(by_alias=True, mode="validation")
+    binding = Binding.model_json_schema(by_alias=True, mode="validation")
+    schema.setdefault("$defs", {}).update(binding.pop("$defs", {}))
+    schema["$defs"]["Binding"] = binding
+    schema["properties"]["binding"] = {"$ref": "#/$defs/Binding", "description": "optional: how the robot's "
+                                       "tracking controller reads and drives this system (docs/rulebases.md)"}
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema",
+            "$id": "https://wmr-workbench.example/schemas/rulebase.schema.json",
+            "title": "WMR workbench fuzzy system",
+            "description": "A Mamdani or Sugeno fuzzy system, optionally bound to the robot; see docs/rulebases.md",
+            **schema}
+
+
+def json_schema_text() -> str:
+    """:func:`json_schema` as the exact text of ``workbench/schemas/rulebase.schema.json``."""
+    import json
+
+    return json.dumps(json_schema(), indent=2, sort_keys=True, ensure_ascii=False) + "\n"

@@ -120,11 +120,11 @@ def engine_for(rb: RuleBase, engine: str, points: int, source: str = "argument -
 
 
 def evaluate_inputs(rb: RuleBase, values: Mapping[str, float], engine: str = "fast",
-                    angles: Sequence[str] = ()) -> dict[str, Any]:
+                    angles: Sequence[str] = (), source: str = "rulebase") -> dict[str, Any]:
     """Crisp outputs (None where no rule fired), activations per rule, and which inputs were
     wrapped (angles) or clipped (outside the universe), at one point."""
     given, wrapped, outside = prepared(rb, values, angles)
-    eng = engine_for(rb, engine, 1)
+    eng = engine_for(rb, engine, 1, source)
     explained = eng.explain(given)
     outputs = eng.evaluate(given) if eng.name != "exact" else {o: y for o, (y, _) in explained.items()}
     return {
@@ -191,12 +191,12 @@ def read_points(path: Path, rb: RuleBase) -> tuple[list[str], dict[str, np.ndarr
 
 
 def evaluate_points(rb: RuleBase, columns: Mapping[str, np.ndarray], engine: str = "fast", firing: bool = False,
-                    angles: Sequence[str] = ()) -> tuple[dict[str, np.ndarray], dict[str, int], dict[str, int]]:
+                    angles: Sequence[str] = (), source: str = "rulebase") -> tuple[dict[str, np.ndarray], dict[str, int], dict[str, int]]:
     """Every output at every point (NaN where no rule fired), and with ``firing`` every rule's
     activation as ``firing:<label>``; plus the per-input counts of wrapped and clipped values."""
     given, wrapped, outside = prepared(rb, columns, angles)
     n = len(next(iter(columns.values()))) if columns else 0
-    eng = engine_for(rb, engine, n)
+    eng = engine_for(rb, engine, n, source)
     if firing:
         explained = eng.explain(given) if eng.name == "exact" else None
         if explained is None:

@@ -128,9 +128,9 @@ def dumps(rb: RuleBase, format: str = ".toml") -> str:
         sup = tomlkit.table(is_super_table=True)
         for name, var in data[group].items():
             table = tomlkit.table()
-            for key, value in var.items():
-                if key != "terms":
-                    table.add(key, value)
+            for key in ("unit", "description", "universe", "resolution"):
+                if var.get(key) not in (None, ""):
+                    table.add(key, var[key])
             for tname, term in var["terms"].items():
                 table.add(tomlkit.key(["terms", tname]), _inline(term))
             sup.add(name, table)
@@ -139,7 +139,8 @@ def dumps(rb: RuleBase, format: str = ".toml") -> str:
     for rule in data["rules"]:
         table = tomlkit.table()
         for key, value in rule.items():
-            table.add(key, _inline(value) if isinstance(value, dict) else value)
+            if (key, value) not in (("join", "and"), ("weight", 1.0)):   # the defaults, left out
+                table.add(key, _inline(value) if isinstance(value, dict) else value)
         rules.append(table)
     doc.add("rules", rules)
     if "binding" in data:

@@ -38,7 +38,7 @@ from workbench.fuzzy.definition import RuleBase
 from workbench.fuzzy.membership import sample
 from workbench.fuzzy.operators import AGGREGATIONS, AND_OPS, OR_OPS
 
-OTHER_ENGINES = "--engine exact or fast (engine='exact' or 'fast')"
+OTHER_ENGINES = "the exact and fast engines (--engine exact | fast)"
 
 
 def _ctrl() -> Any:
