@@ -120,7 +120,7 @@ def _sub(tmp_path, name, data):
     ("scenario.toml", (ROOT / "scenarios" / "figure8.toml").read_text(), "invalid", "unknown key 'trajectory'"),
     ("inf.toml", STARTER.read_text().replace("params = [0.0, 0.0, 0.03]", "params = [0.0, 0.0, inf]"), "invalid",
      "finite"),
-    ("sugeno.fis", "[System]\nName='x'\nType='sugeno'\n", "invalid", "only Mamdani"),
+    ("sugeno.fis", "[System]\nName='x'\nType='sugeno'\n", "invalid", "NumInputs: missing (file truncated?)"),
     ("rules.toml", STARTER.read_text() + "".join(f'\n[[rules]]\nif = {{ range_error = "Z" }}\nthen = {{ v = "VVS" }}\nweight = {0.5 + i / 100}\n'
                                                  for i in range(30)), "constraints", "at most 30"),
     ("notes.txt", "hello", "not_rulebase", ".toml or .fis"),

@@ -11,11 +11,15 @@ point whose cell has a NaN corner is evaluated exactly, so "no rule fired" is ne
 interpolated away.
 
 Two interpolations of the same table exist: :func:`lookup`, plain Python for the one-point hot
-path of a control step, and :func:`interpolate`, NumPy for arrays. The error bound is measured
-with :func:`interpolate` against the exact evaluator, at three points inside every cell of a
-one-input table and at the centre and two random points of :data:`BOUND_SAMPLES` cells of a
-two-input table: it is a measurement, not a guarantee (``docs/rulebases.md``). Tests check both
-interpolations against SciPy's ``RegularGridInterpolator``.
+path of a control step, and :func:`interpolate`, NumPy for arrays. The error bound compares
+:func:`interpolate` with the exact evaluator at 1/4, 1/2 and 3/4 of every cell of a one-input
+table, and at the centre and four random points of :data:`BOUND_SAMPLES` cells of a two-input
+table, and multiplies the largest difference by :data:`BOUND_FACTOR` = 4/3: where the exact
+curve is straight on both sides of one kink inside a cell, the interpolation error is a tent
+over the cell, and one of 1/4, 1/2, 3/4 sees at least 3/4 of its peak. It is a measurement with
+that margin, not a proof (a cell with several kinks, or an unsampled two-input cell, can hide
+more; ``docs/rulebases.md``). Tests check both interpolations against SciPy's
+``RegularGridInterpolator`` and the bound at fresh points for every inference combination.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ MAX_TABLE_WORK = 30_000_000
 MIN_REFINEMENT_1D = 16
 #: cells checked for the error bound of a 2-D table.
 BOUND_SAMPLES = 3_000
+#: the published bound is the largest measured difference times this (see the module docstring).
+BOUND_FACTOR = 4.0 / 3.0
 
 
 @dataclass
@@ -62,7 +68,7 @@ def _bound_points(axes: list[np.ndarray]) -> list[np.ndarray]:
     for a in axes:
         i = rng.integers(0, len(a) - 1, k)
         lo, width = a[i], a[i + 1] - a[i]
-        out.append(np.concatenate([lo + 0.5 * width, lo + rng.random(k) * width, lo + rng.random(k) * width]))
+        out.append(np.concatenate([lo + 0.5 * width] + [lo + rng.random(k) * width for _ in range(4)]))
     return out
 
 
@@ -77,7 +83,7 @@ def plan_refinement(system: System, refinement: int) -> int:
 
     def cost(r: int) -> tuple[int, int]:
         points = math.prod((len(u) - 1) * r + 1 for u in system.in_universe)
-        bound = 3 * (points - 1) if dims == 1 else 3 * BOUND_SAMPLES
+        bound = 3 * (points - 1) if dims == 1 else 5 * BOUND_SAMPLES
         return points, (points + bound) * width
 
     while refinement >= 1:
@@ -102,7 +108,7 @@ def build_table(system: System, refinement: int) -> Table | None:
     exact = values_and_activations(system, points)[0]
     approx = interpolate(table, points)
     ok = np.isfinite(exact) & np.isfinite(approx)
-    table.error_bound = float(np.max(np.abs(exact[ok] - approx[ok]), initial=0.0))
+    table.error_bound = BOUND_FACTOR * float(np.max(np.abs(exact[ok] - approx[ok]), initial=0.0))
     return table
 
 

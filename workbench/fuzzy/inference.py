@@ -71,6 +71,7 @@ class System:
     accumulate: Op
     implication: str
     defuzzification: str
+    in_shapes: tuple[tuple[tuple[str, tuple[float, ...]], ...], ...] = ()   # per input: (shape, params) of each term
 
     @property
     def bounds(self) -> tuple[tuple[float, float], ...]:
@@ -126,9 +127,10 @@ def compile_systems(rb: RuleBase) -> list[System]:
                 clauses.append((p, in_terms[p].index(c.term), c.hedges))
             compiled.append(CompiledRule(i, rb.label(i), tuple(clauses), r.join, out_terms.index(r.then[out_name]), r.weight))
         used = tuple(sorted({c.term for c in compiled}))
+        shapes = tuple(tuple((t.shape, tuple(t.params)) for t in rb.inputs[n].terms.values()) for n in names)
         systems.append(System(out_name, rb.type, tuple(names), tuple(in_u), tuple(in_mf), tuple(in_terms), out_u, out_mf,
                               out_terms, used, tuple(compiled), AND_OPS[inf.and_], OR_OPS[inf.or_],
-                              AGGREGATIONS[inf.aggregation], inf.implication, rb.defuzzification))
+                              AGGREGATIONS[inf.aggregation], inf.implication, rb.defuzzification, shapes))
     return systems
 
 
@@ -138,9 +140,15 @@ def clipped(system: System, values: Sequence[Any]) -> list[np.ndarray]:
 
 
 def fuzzify(system: System, values: Sequence[Any]) -> list[np.ndarray]:
-    """Memberships of every input term, (terms, points), for ``values`` (clipped to the universes)."""
+    """Memberships of every input term, (terms, points), for ``values`` (clipped to the universes):
+    Mamdani interpolates each term sampled on its universe (scikit-fuzzy's way); Sugeno evaluates
+    each term's formula at the value itself (MATLAB's way: a Sugeno system samples nothing)."""
+    xs = clipped(system, values)
+    if system.kind == "sugeno":
+        return [np.array([sample(shape, params, x) for shape, params in terms]).reshape(len(terms), -1)
+                for terms, x in zip(system.in_shapes, xs)]
     return [np.array([np.interp(x, u, row, left=0.0, right=0.0) for row in mf]).reshape(len(mf), -1)
-            for u, mf, x in zip(system.in_universe, system.in_mf, clipped(system, values))]
+            for u, mf, x in zip(system.in_universe, system.in_mf, xs)]
 
 
 def activations(system: System, mu: list[np.ndarray]) -> np.ndarray:

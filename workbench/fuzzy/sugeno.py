@@ -9,7 +9,9 @@ inputs clipped to their universes, as everywhere) —
 - ``wtaver``: y = Σ wᵢ zᵢ / Σ wᵢ  (zero- and first-order Sugeno, MATLAB's default),
 - ``wtsum``:  y = Σ wᵢ zᵢ.
 
-No rule fired (Σ wᵢ = 0) gives NaN. ``implication`` and ``aggregation`` do not apply.
+No rule fired (Σ wᵢ = 0) gives NaN. ``implication`` and ``aggregation`` do not apply. Inputs are
+fuzzified with each term's formula at the input value, as MATLAB does (a Sugeno system samples
+nothing), where Mamdani systems interpolate the sampled terms as scikit-fuzzy does.
 scikit-fuzzy has no Sugeno systems: the exact and fast engines evaluate them.
 """
 

@@ -1,4 +1,4 @@
-"""Compare the fast engine with scikit-fuzzy on random and edge inputs (tests and ``workbench bench``)."""
+"""Compare an engine with scikit-fuzzy on random and edge inputs (tests and ``workbench bench``)."""
 
 from __future__ import annotations
 
@@ -36,26 +36,30 @@ def sample_inputs(rb: RuleBase, n_random: int, seed: int = 0) -> list[dict[str, 
     return points
 
 
-def compare(rb: RuleBase, n_random: int = 2000, seed: int = 0, tables: bool = True) -> dict[str, dict[str, Any]]:
-    """Per output: max |fast − skfuzzy|, that relative to the output range, points compared, and
-    disagreements on whether a rule fired."""
-    from workbench.fuzzy.build import SkfuzzyEngine
-    from workbench.fuzzy.fast import FastEngine
+def compare(rb: RuleBase, n_random: int = 2000, seed: int = 0, engine: str = "fast") -> dict[str, dict[str, Any]]:
+    """Per output: max |engine − skfuzzy| over random and edge points (the engine evaluating all of
+    them as one array), that relative to the output range, points compared, disagreements on
+    whether a rule fired, and the engine's table bound."""
+    from workbench.fuzzy.engines import make_engine
+    from workbench.fuzzy.skfuzzy import SkfuzzyEngine
 
-    sk, fast = SkfuzzyEngine(rb), FastEngine(rb, tables=tables)
+    sk, other = SkfuzzyEngine(rb), make_engine(rb, engine, "compare")
+    points = sample_inputs(rb, n_random, seed)
+    arrays = {n: np.array([p[n] for p in points]) for n in rb.inputs}
+    got = other.evaluate(arrays)
     worst = {o: 0.0 for o in rb.outputs}
     fired_mismatch = {o: 0 for o in rb.outputs}
-    points = sample_inputs(rb, n_random, seed)
-    for p in points:
-        a, b = sk.evaluate(p), fast.evaluate(p)
+    for k, p in enumerate(points):
+        a = sk.evaluate(p)
         for o in rb.outputs:
-            if math.isnan(a[o]) or math.isnan(b[o]):
-                fired_mismatch[o] += math.isnan(a[o]) != math.isnan(b[o])
+            b = float(got[o][k])
+            if math.isnan(a[o]) or math.isnan(b):
+                fired_mismatch[o] += math.isnan(a[o]) != math.isnan(b)
             else:
-                worst[o] = max(worst[o], abs(a[o] - b[o]))
+                worst[o] = max(worst[o], abs(a[o] - b))
     out = {}
     for o, var in rb.outputs.items():
         span = var.universe[1] - var.universe[0]
         out[o] = {"max_abs": worst[o], "relative": worst[o] / span, "points": len(points),
-                  "fired_mismatch": fired_mismatch[o], "table_bound": fast.error_bounds[o]}
+                  "fired_mismatch": fired_mismatch[o], "table_bound": other.error_bounds[o]}
     return out

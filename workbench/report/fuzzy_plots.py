@@ -109,7 +109,7 @@ def safe_name(text: str) -> str:
     Examples
     --------
     >>> safe_name("../range error ☃"), safe_name("v")
-    ('.._range_error__', 'v')
+    ('_range_error__', 'v')
     """
     return "".join(c if (c.isascii() and c.isalnum()) or c in "_-." else "_" for c in text).lstrip(".") or "_"
 
