@@ -170,30 +170,36 @@ def _plain(item: Any) -> Any:
     return item.unwrap() if hasattr(item, "unwrap") else item
 
 
-def _merge_table(old: Any, new: dict[str, Any]) -> None:
-    """Change the tomlkit table ``old`` in place to hold ``new``, touching only what differs."""
+def _merge_table(old: Any, full: dict[str, Any], minimal: dict[str, Any]) -> None:
+    """Change the tomlkit table ``old`` in place to hold ``full``, touching only what differs: a
+    key the file leaves out stays out while its value is the default (``minimal`` holds only the
+    values that are not defaults), a key the file has stays while the content still has it."""
     from tomlkit.items import AoT, InlineTable
 
-    for key in [k for k in old.keys() if k not in new]:
+    for key in [k for k in old.keys() if k not in full]:
         del old[key]
-    for key, value in new.items():
+    for key, value in full.items():
         if key not in old:
-            old[key] = _inline(value) if isinstance(value, dict) and isinstance(old, InlineTable) else value
+            if key in minimal:
+                old[key] = (_binding_table(minimal[key]) if key == "binding" and not isinstance(old, InlineTable) else
+                            _inline(minimal[key]) if isinstance(value, dict) and isinstance(old, InlineTable) else minimal[key])
             continue
-        item = old[key]
+        item, sub = old[key], minimal.get(key)
         if isinstance(value, dict) and hasattr(item, "keys"):
-            _merge_table(item, value)
+            _merge_table(item, value, sub if isinstance(sub, dict) else {})
         elif isinstance(item, AoT) and isinstance(value, list) and len(item) == len(value) and all(
                 isinstance(v, dict) for v in value):
-            for table, v in zip(item, value):
-                _merge_table(table, v)
+            subs = sub if isinstance(sub, list) and len(sub) == len(value) else [{}] * len(value)
+            for table, v, m in zip(item, value, subs):
+                _merge_table(table, v, m)
         elif _plain(item) != value:
             old[key] = _inline(value) if isinstance(value, dict) and isinstance(item, InlineTable) else value
 
 
-def rewrite(text: str, data: dict[str, Any], source: str = "rulebase") -> str:
-    """The TOML ``text`` changed to hold ``data``, changing only what differs: comments, order and
-    layout of everything else stay as the user wrote them."""
+def rewrite(text: str, rb: RuleBase, source: str = "rulebase") -> str:
+    """The TOML ``text`` changed to hold rule base ``rb``, changing only what differs: comments,
+    order and layout of everything else stay as the user wrote them, and defaults the file
+    leaves out stay out."""
     import tomlkit
     from tomlkit.exceptions import ParseError
 
@@ -201,7 +207,7 @@ def rewrite(text: str, data: dict[str, Any], source: str = "rulebase") -> str:
         doc = tomlkit.parse(text)
     except ParseError as exc:
         raise InputError(Problem(source, f"line {exc.line}, column {exc.col}", f"TOML syntax error: {exc}")) from None
-    _merge_table(doc, data)
+    _merge_table(doc, to_data(rb), rb.model_dump(by_alias=True, exclude_none=True, exclude_defaults=True))
     return tomlkit.dumps(doc)
 
 
@@ -214,13 +220,12 @@ def migrate_text(text: str, source: str = "rulebase") -> tuple[str, bool]:
         return text, False
     new, problems = convert(data, source)
     try:
-        from_any_form(new, source)
+        rb = from_any_form(new, source)[0]
     except InputError as exc:
         problems += exc.problems
     if problems:
         raise InputError(problems)
-    new["binding"] = _binding_table(new["binding"])
-    out = rewrite(text, new, source)
+    out = rewrite(text, rb, source)
     out = out.replace("\n[binding]", "\n# How the robot's tracking controller reads and drives this system (workbench "
                                      "migrate moved\n# it here from the variables; see docs/rulebases.md).\n[binding]", 1)
     return out, True
