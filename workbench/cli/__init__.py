@@ -35,6 +35,9 @@ class WorkbenchGroup(click.Group):
                 default_show(message, category, *args, **kwargs)
 
         warnings.showwarning = show
+        # the workbench's notes to the user (FutureWarning: an old file form) show once each even
+        # when Python's warnings are silenced (PYTHONWARNINGS=ignore)
+        warnings.filterwarnings("default", category=FutureWarning, module=r"workbench(\.|$)")
         try:
             return super().invoke(ctx)
         except InputError as exc:

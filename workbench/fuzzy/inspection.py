@@ -88,8 +88,11 @@ def wrap_angle(x: Any) -> Any:
     >>> round(float(wrap_angle(10.0)), 6), float(wrap_angle(-math.pi))
     (-2.566371, 3.141592653589793)
     """
-    y = np.mod(np.asarray(x, dtype=float) + math.pi, 2 * math.pi) - math.pi
-    return np.where(y == -math.pi, math.pi, y) if np.ndim(y) else (math.pi if float(y) == -math.pi else float(y))
+    a = np.asarray(x, dtype=float)
+    y = np.mod(a + math.pi, 2 * math.pi) - math.pi
+    y = np.where(y == -math.pi, math.pi, y)
+    y = np.where((a > -math.pi) & (a <= math.pi), a, y)      # angles already in range are left exactly as given
+    return y if np.ndim(y) else float(y)
 
 
 def prepared(rb: RuleBase, values: Mapping[str, Any], angles: Sequence[str] = ()) -> tuple[dict[str, Any], dict[str, int], dict[str, int]]:
