@@ -119,3 +119,18 @@ def test_what_a_rule_file_cannot_hold_is_refused_with_its_place() -> None:
     assert any("a.universe: needs at least 3 evenly spaced points" in m for m in msgs), msgs
     assert any("b['lo']: its membership samples match none of the shapes" in m for m in msgs), msgs
     assert any("mixes AND and OR" in m for m in msgs), msgs
+
+
+def test_the_documented_python_example_runs_as_written(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    text = (ROOT / "docs" / "rulebases.md").read_text()
+    block = text.split("## From Python, and scikit-fuzzy")[1].split("```python\n")[1].split("```")[0]
+    script = tmp_path / "example.py"
+    script.write_text(block)
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    res = subprocess.run([sys.executable, str(script)], cwd=ROOT, capture_output=True, text=True, env=env, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.count("19.847607361963192") == 3, res.stdout

@@ -15,7 +15,7 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
     from workbench.files import sha256_file
-    from workbench.fuzzy.definition import load
+    from workbench.fuzzy.io import load
     from workbench.fuzzy.inspection import figure_data
     from workbench.report.fuzzy_plots import write_figures
 
