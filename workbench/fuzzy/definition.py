@@ -23,14 +23,14 @@ MATLAB's quoted names with spaces fit). Validation reports every problem of a fi
 from __future__ import annotations
 
 import unicodedata
-from typing import Annotated, Any, Iterable, Literal
+from typing import Annotated, Any, Iterable, Literal, Mapping
 
 import numpy as np
 from pydantic import AfterValidator, Field, PrivateAttr, ValidationError, ValidationInfo, field_validator, model_validator
 
 from workbench.errors import InputError, Problem, did_you_mean
 from workbench.files import Definition, one_of, parse_toml, validate
-from workbench.fuzzy import legacy
+import workbench.fuzzy.legacy as legacy
 from workbench.fuzzy.hedges import HEDGES, Clause, parse_clause
 from workbench.fuzzy.membership import SHAPES, param_problem, sample, universe
 from workbench.fuzzy.operators import (AGGREGATIONS, AND_OPS, IMPLICATIONS, MAMDANI_DEFUZZIFIERS, OR_OPS,
@@ -213,11 +213,14 @@ class RuleBase(Definition):
     def model_post_init(self, __context: Any) -> None:
         # deprecated binding keys of the first form, readable on the variables (see Variable.signal)
         bound = legacy.variable_binding(self.binding, list(self.inputs), list(self.outputs))
-        for group in (self.inputs, self.outputs):
-            for name, var in group.items():
-                if bound.get(name):
-                    var = group[name] = var.model_copy()
-                    var._bound = bound[name]
+        for name, var in list(self.inputs.items()):
+            if bound.get(name):
+                self.inputs[name] = copy = var.model_copy()
+                copy._bound = bound[name]
+        for name, out in list(self.outputs.items()):
+            if bound.get(name):
+                self.outputs[name] = ocopy = out.model_copy()
+                ocopy._bound = bound[name]
 
     def label(self, index: int) -> str:
         """Deterministic label of rule ``index`` (0-based): its own or ``rule_<index+1>``."""
@@ -264,7 +267,7 @@ def _term_problems(kind: str, name: str, var: Variable, system: str, res: int) -
             yield loc, f"{term.shape} {term.params} leaves [0, 1] on the universe (min {mf.min():.3g}, max {mf.max():.3g})"
 
 
-def _clause_problem(name: str, text: str, own: dict[str, Variable], other: dict[str, Variable], kind: str) -> str:
+def _clause_problem(name: str, text: str, own: Mapping[str, Variable], other: Mapping[str, Variable], kind: str) -> str:
     """What is wrong with one clause on ``name`` (an input for an if, an output for a then)."""
     if name in other:
         what = "a rule's if clauses can only read inputs" if kind == "input" else "a rule can only conclude on outputs"
@@ -282,7 +285,7 @@ def _clause_problem(name: str, text: str, own: dict[str, Variable], other: dict[
     return ""
 
 
-def cross_problems(system: str, inference: Inference | None, inputs: dict[str, Variable], outputs: dict[str, Variable],
+def cross_problems(system: str, inference: Inference | None, inputs: Mapping[str, Variable], outputs: Mapping[str, Variable],
                    rules: list[Rule | None], skip: frozenset[str] = frozenset()) -> list[tuple[str, str]]:
     """Every error between the parts of a rule base, as (location, message): terms empty on their
     sampled universe, consequent kinds that do not fit the system type, clauses naming unknown
@@ -319,8 +322,8 @@ def cross_problems(system: str, inference: Inference | None, inputs: dict[str, V
             if msg:
                 out.append((f"{loc}.if.{name}", msg))
                 bad = True
-        for name, term in rule.then.items():
-            msg = "" if name in skip else _clause_problem(name, term, outputs, inputs, "output")
+        for name, then_term in rule.then.items():
+            msg = "" if name in skip else _clause_problem(name, then_term, outputs, inputs, "output")
             if msg:
                 out.append((f"{loc}.then.{name}", msg))
                 bad = True
@@ -331,12 +334,12 @@ def cross_problems(system: str, inference: Inference | None, inputs: dict[str, V
         if bad or skip:
             continue
         cond = tuple(sorted((k, parse_clause(v, inputs[k].terms).text()) for k, v in rule.if_.items()))
-        for name, term in rule.then.items():
+        for name, then_term in rule.then.items():
             key = (cond, rule.join if len(rule.if_) > 1 else "", name)
             j = seen.setdefault(key, i)
             other = rules[j]
-            if j != i and other is not None and other.then[name] != term:
-                out.append((loc, f"contradicts rules[{j}]: same if clauses but {name} is {term} here and "
+            if j != i and other is not None and other.then[name] != then_term:
+                out.append((loc, f"contradicts rules[{j}]: same if clauses but {name} is {then_term} here and "
                                  f"{other.then[name]} there"))
     return out
 
@@ -364,7 +367,7 @@ def _salvage(data: dict[str, Any], source: str) -> list[Problem]:
     raw_rules = data.get("rules")
     rules = [part(Rule, r) for r in raw_rules] if isinstance(raw_rules, list) else []
     inference = part(Inference, data.get("inference", {}))
-    system = data.get("type") if data.get("type") in ("mamdani", "sugeno") else "mamdani"
+    system = str(data["type"]) if data.get("type") in ("mamdani", "sugeno") else "mamdani"
     return [Problem(source, where, msg) for where, msg in
             cross_problems(system, inference, groups["inputs"], groups["outputs"], rules, frozenset(skip))]
 

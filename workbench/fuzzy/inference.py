@@ -23,60 +23,20 @@ silently drops the output.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
 
+from workbench.fuzzy.compiled import CompiledRule, System
 from workbench.fuzzy.definition import RuleBase
 from workbench.fuzzy.defuzzify import DEFUZZIFIERS, aggregate_sets, crossings
 from workbench.fuzzy.hedges import apply
 from workbench.fuzzy.membership import sample
-from workbench.fuzzy.operators import AGGREGATIONS, AND_OPS, OR_OPS, Op
+from workbench.fuzzy.operators import AGGREGATIONS, AND_OPS, OR_OPS
+from workbench.fuzzy.sugeno import sugeno_values
 
 #: largest number of (point × output-grid) values computed at once (bounds memory to ~100 MB).
 CHUNK_VALUES = 2_000_000
-
-
-@dataclass(frozen=True)
-class CompiledRule:
-    """One rule as it acts on one output: clauses (input position, term row, hedges), the join,
-    the output term row and the weight."""
-
-    index: int
-    label: str
-    clauses: tuple[tuple[int, int, tuple[str, ...]], ...]
-    join: str
-    term: int
-    weight: float
-
-
-@dataclass(frozen=True)
-class System:
-    """The single-output system of one output (sampled arrays, no scikit-fuzzy objects)."""
-
-    output: str
-    kind: str                              # "mamdani" or "sugeno"
-    inputs: tuple[str, ...]
-    in_universe: tuple[np.ndarray, ...]
-    in_mf: tuple[np.ndarray, ...]          # per input: (terms, samples)
-    in_terms: tuple[tuple[str, ...], ...]
-    out_universe: np.ndarray               # Mamdani: the sampled output universe
-    out_mf: np.ndarray                     # Mamdani: (terms, samples); Sugeno: (terms, inputs + 1) coefficients
-    out_terms: tuple[str, ...]
-    used: tuple[int, ...]                  # output term rows some rule names, in term order
-    rules: tuple[CompiledRule, ...]
-    and_op: Op
-    or_op: Op
-    accumulate: Op
-    implication: str
-    defuzzification: str
-    in_shapes: tuple[tuple[tuple[str, tuple[float, ...]], ...], ...] = ()   # per input: (shape, params) of each term
-
-    @property
-    def bounds(self) -> tuple[tuple[float, float], ...]:
-        """(min, max) of every input universe."""
-        return tuple((float(u[0]), float(u[-1])) for u in self.in_universe)
 
 
 def _reads(rb: RuleBase, out_name: str, rules: list[int]) -> list[str]:
@@ -224,8 +184,6 @@ def _mamdani(system: System, acts: np.ndarray) -> np.ndarray:
 def values_and_activations(system: System, values: Sequence[Any]) -> tuple[np.ndarray, np.ndarray]:
     """Crisp outputs (NaN where no rule fired), shape (points,), and the rule activations
     (rules, points) at the points ``values`` (one array per input of the system)."""
-    from workbench.fuzzy.sugeno import sugeno_values
-
     xs = clipped(system, values)
     points = max((x.size for x in xs), default=1)
     xs = [np.broadcast_to(x, (points,)) for x in xs]

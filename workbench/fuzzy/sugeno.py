@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from workbench.fuzzy.inference import System
+from workbench.fuzzy.compiled import System
 
 
 def consequents(system: System, xs: Sequence[np.ndarray]) -> np.ndarray:
