@@ -46,9 +46,7 @@ def test_eval_prints_outputs_and_explains_and_the_engines_agree() -> None:
                                   "--engine", e).stdout) for e in ("fast", "exact", "skfuzzy")}
     for o in ("v", "omega"):
         assert math.isclose(runs["exact"]["outputs"][o], runs["skfuzzy"]["outputs"][o], rel_tol=0, abs_tol=1e-12)
-        # one point is evaluated exactly unless the tables are already kept; paper.toml's table
-        # bound (runs.csv param_table_error_bound_*) is at most 1.2e-4
-        assert math.isclose(runs["fast"]["outputs"][o], runs["exact"]["outputs"][o], rel_tol=0, abs_tol=1.2e-4)
+        assert runs["fast"]["outputs"][o] == runs["exact"]["outputs"][o]     # one point: evaluated exactly
     text = run_cli("eval", "rulebases/paper.toml", "range_error=2", "heading_error=0", "--explain")
     assert text.returncode == 0 and "v = " in text.stdout and "rule_7" in text.stdout
     assert "range_error = 1 is outside its universe" in text.stderr or "range_error = 2" in text.stderr

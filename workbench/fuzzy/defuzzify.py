@@ -38,18 +38,22 @@ def crossings(x: np.ndarray, mf: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def aggregate_sets(x: np.ndarray, mf: np.ndarray, c: np.ndarray, grid: np.ndarray, implication: str) -> np.ndarray:
     """The aggregated set on ``grid`` (points, G): max over terms of each term, interpolated from
-    its samples ``mf`` (terms, n) and clipped / scaled by its cut ``c`` (points, terms). A term
-    adds nothing where its cut is 0, so it is interpolated only at the points where it is not."""
+    its samples ``mf`` (terms, n) with ``np.interp``'s own arithmetic (slope · (x − x_j) + f_j, the
+    last sample exactly), so ties at a maximum are the ones scikit-fuzzy sees, and clipped /
+    scaled by its cut ``c`` (points, terms). A term adds nothing where its cut is 0, so it is
+    interpolated only at the points where it is not."""
     n = len(x)
     j = np.clip(np.searchsorted(x, grid.ravel(), side="right") - 1, 0, n - 2).reshape(grid.shape)
-    w = (grid - x[j]) / (x[j + 1] - x[j])
+    dxg = grid - x[j]
+    last = grid == x[-1]
+    slopes = np.diff(mf, axis=1) / np.diff(x)[None, :]
     agg = np.zeros_like(grid)
     for t in range(mf.shape[0]):
         rows = np.nonzero(c[:, t] > 0)[0]
         if rows.size == 0:
             continue
-        jj, row = j[rows], mf[t]
-        up = row.take(jj) + (row.take(jj + 1) - row.take(jj)) * w[rows]
+        jj = j[rows]
+        up = np.where(last[rows], mf[t, -1], slopes[t].take(jj) * dxg[rows] + mf[t].take(jj))
         cut = c[rows, t:t + 1]
         agg[rows] = np.maximum(agg[rows], cut * up if implication == "product" else np.minimum(cut, up))
     return agg

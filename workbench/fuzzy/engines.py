@@ -73,11 +73,3 @@ def make_engine(rb: RuleBase, engine: str = "fast", source: str = "argument --en
     if engine not in _BUILDERS:
         raise InputError(Problem(source, "", unknown_name("engine", engine, ENGINES)))
     return _BUILDERS[engine](rb, source)
-
-
-def has_tables(rb: RuleBase) -> bool:
-    """Whether the fast engine of ``rb`` is already built in this process or kept on disk."""
-    from workbench.fuzzy import cache
-
-    return cache.key(rb) in _FAST or (cache.folder() is not None and
-                                      (cache.folder() / "tables" / f"{cache.key(rb)}.npz").exists())  # type: ignore[operator]

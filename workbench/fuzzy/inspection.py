@@ -23,8 +23,8 @@ from workbench.fuzzy.membership import sample
 
 #: most points ``workbench eval --points`` reads from one CSV file (docs/rulebases.md).
 MAX_POINTS = 1_000_000
-#: at most this many points are evaluated exactly when no lookup table is built yet; more build
-#: (and keep) the fast engine's tables.
+#: at most this many points are evaluated exactly by ``eval --engine fast``; more use (and build
+#: and keep, once) the fast engine's tables.
 FEW_POINTS = 256
 
 
@@ -113,11 +113,11 @@ def prepared(rb: RuleBase, values: Mapping[str, Any], angles: Sequence[str] = ()
 
 def engine_for(rb: RuleBase, engine: str, points: int, source: str = "argument --engine") -> Any:
     """The engine that evaluates ``points`` points: for ``fast``, the exact engine when few points
-    are asked and no table is built or kept yet (building tables to use them a few times costs
-    more than it saves), else the fast engine (its tables built once and kept)."""
-    from workbench.fuzzy.engines import has_tables, make_engine
+    are asked (building or even reading tables to use them a few times costs more than it saves,
+    and the exact values are better), else the fast engine (its tables built once and kept)."""
+    from workbench.fuzzy.engines import make_engine
 
-    if engine == "fast" and points <= FEW_POINTS and not has_tables(rb):
+    if engine == "fast" and points <= FEW_POINTS:
         return make_engine(rb, "exact", source)
     return make_engine(rb, engine, source)
 
