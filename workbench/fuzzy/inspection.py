@@ -23,6 +23,8 @@ from workbench.fuzzy.membership import sample
 
 #: most points ``workbench eval --points`` reads from one CSV file (docs/rulebases.md).
 MAX_POINTS = 1_000_000
+#: most (surface points × output samples) of one control-surface figure.
+FIGURE_WORK = 4_000_000
 #: at most this many points are evaluated exactly by ``eval --engine fast``; more use (and build
 #: and keep, once) the fast engine's tables.
 FEW_POINTS = 256
@@ -292,7 +294,11 @@ def figure_data(rb: RuleBase, at: Mapping[str, float] | None = None, points: int
         if n >= 1:
             # one input: a curve; two: a surface; more: a surface over the first two, the others at ``at``
             shown = system.inputs[:2]
-            axes = [np.linspace(u[0], u[-1], points if n == 1 else 61) for u in system.in_universe[:2]]
+            # a surface costs (points² × output samples): at most FIGURE_WORK of it, so a system
+            # sampled at 20 001 points draws a coarser surface instead of running for minutes
+            width = len(system.out_universe) + 2 * len(system.used)
+            side = points if n == 1 else int(max(5, min(61, (FIGURE_WORK / width) ** 0.5)))
+            axes = [np.linspace(u[0], u[-1], side) for u in system.in_universe[:2]]
             mesh = np.meshgrid(*axes, indexing="ij")
             fixed = [np.full(mesh[0].size, min(max(at[name], lo), hi))
                      for name, (lo, hi) in zip(system.inputs[2:], system.bounds[2:])]
