@@ -151,6 +151,12 @@ def _rise(y: np.ndarray, x: np.ndarray, a: float, b: float, lower: np.ndarray, u
     y[upper] = 1 - 2.0 * ((x[upper] - b) / (b - a)) ** 2.0
 
 
+def _fall(y: np.ndarray, x: np.ndarray, a: float, b: float, upper: np.ndarray, lower: np.ndarray) -> None:
+    """The Z-curve from a (1) to b (0) on the points ``upper`` (first half) and ``lower`` (second)."""
+    y[upper] = 1 - 2.0 * ((x[upper] - a) / (b - a)) ** 2.0
+    y[lower] = 2.0 * ((x[lower] - b) / (b - a)) ** 2.0
+
+
 def _smf(x: np.ndarray, a: float, b: float) -> np.ndarray:
     y = np.ones(len(x))
     y[x <= a] = 0
@@ -160,10 +166,7 @@ def _smf(x: np.ndarray, a: float, b: float) -> np.ndarray:
 
 def _zmf(x: np.ndarray, a: float, b: float) -> np.ndarray:
     y = np.ones(len(x))
-    idx = (a <= x) & (x < (a + b) / 2.0)
-    y[idx] = 1 - 2.0 * ((x[idx] - a) / (b - a)) ** 2.0
-    idx = ((a + b) / 2.0 <= x) & (x <= b)
-    y[idx] = 2.0 * ((x[idx] - b) / (b - a)) ** 2.0
+    _fall(y, x, a, b, (a <= x) & (x < (a + b) / 2.0), ((a + b) / 2.0 <= x) & (x <= b))
     y[x >= b] = 0
     return y
 
@@ -172,10 +175,7 @@ def _pimf(x: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
     y = np.ones(len(x))
     y[x <= a] = 0
     _rise(y, x, a, b, (a <= x) & (x <= (a + b) / 2.0), ((a + b) / 2.0 < x) & (x <= b))
-    idx = (c <= x) & (x < (c + d) / 2.0)
-    y[idx] = 1 - 2.0 * ((x[idx] - c) / (d - c)) ** 2.0
-    idx = ((c + d) / 2.0 <= x) & (x <= d)
-    y[idx] = 2.0 * ((x[idx] - d) / (d - c)) ** 2.0
+    _fall(y, x, c, d, (c <= x) & (x < (c + d) / 2.0), ((c + d) / 2.0 <= x) & (x <= d))
     y[x >= d] = 0
     return y
 
