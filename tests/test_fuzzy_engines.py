@@ -120,7 +120,9 @@ def test_what_skfuzzy_cannot_express_is_refused_naming_the_engines_that_can(impl
     with pytest.raises(InputError, match="op.toml: inference.implication: scikit-fuzzy 0.5.0 has only min implication; "
                                          "the exact and fast engines"):
         SkfuzzyEngine(rb, "op.toml")
-    hedged = loads(OPERATORS.replace('if = { e1 = "not W" }', 'if = { e1 = "not very W" }'), "h.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)   # the test file is in the first form on purpose
+        hedged = loads(OPERATORS.replace('if = { e1 = "not W" }', 'if = { e1 = "not very W" }'), "h.toml")
     with pytest.raises(InputError, match=r"h.toml: rules\[3\].if.e1: scikit-fuzzy has no hedges"):
         SkfuzzyEngine(hedged, "h.toml")
     sugeno = load(ROOT / "rulebases" / "examples" / "tipper_sugeno.toml")
