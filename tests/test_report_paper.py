@@ -155,6 +155,8 @@ def test_no_figure_has_an_axis_without_a_unit_nor_a_layout_problem(built):
         assert audit["width_px"] >= 1200 and audit["dpi"] >= 200, png.name
         assert png.with_suffix(".svg").is_file(), png.name
         for ax in audit["axes"]:
+            if not ax.get("axis_on", True):
+                continue                     # a table drawn on an axes with its axis switched off: no scale to label
             labels = [ax["ylabel"]] if ax["colorbar"] else [ax["xlabel"], ax["ylabel"]]
             for label in labels:
                 if ax["colorbar"] and not label:

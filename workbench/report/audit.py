@@ -75,7 +75,7 @@ def audit(fig: Any, renderer: Any) -> dict[str, Any]:
         colorbar = getattr(ax, "_colorbar", None) is not None
         legend = ax.get_legend()
         axes.append({"xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(), "title": ax.get_title(),
-                     "colorbar": colorbar, "has_data": colorbar or _has_data(ax),
+                     "colorbar": colorbar, "has_data": colorbar or _has_data(ax), "axis_on": bool(ax.axison),
                      "legend": [t.get_text() for t in legend.get_texts()] if legend is not None else []})
     boxes = []
     for kind, t in _texts(fig):
