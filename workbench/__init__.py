@@ -4,4 +4,4 @@ Layers (imports only go downwards): errors → files (TOML, validation) → robo
 tracking, fuzzy, mpc model → controllers → simulate/results → metrics/report → cli.
 """
 
-__version__ = "0.1.0"
+from workbench._version import __version__  # the one definition: workbench/_version.py

@@ -1,24 +1,26 @@
-"""Tidy results: ``steps.csv`` (one row per step per run) and ``runs.csv`` (one row per run),
-written atomically, and loaders that return DataFrames with the right dtypes.
+"""Results: the :class:`Result` of one run, and the tidy CSVs ``steps.csv`` (one row per step per
+run) and ``runs.csv`` (one row per run), written atomically, with loaders that return DataFrames
+with the right dtypes.
 
-The column dictionary (:data:`STEP_COLUMNS`, :data:`RUN_COLUMNS`) is the single source for
-the CSV schema and for ``docs/columns.md``.
+The column dictionary (:data:`STEP_COLUMNS`, :data:`RUN_ID_COLUMNS`) is the single source for
+the CSV schema and for ``docs/columns.md``. :mod:`workbench.simulate` produces results; this
+module only holds and writes them, so it imports nothing of the simulation.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
+import numpy as np
 
 from workbench.files import write_atomic, write_text_atomic
 from workbench.metrics import UNITS
 
 if TYPE_CHECKING:
     import pandas as pd
-
-    from workbench.simulate import Result
 
 #: steps.csv columns: name → (unit, meaning).
 STEP_COLUMNS: dict[str, tuple[str, str]] = {
@@ -58,7 +60,35 @@ RUN_ID_COLUMNS = ("run_id", "controller", "scenario", "status", "error")
 CATEGORICAL = ("run_id", "controller", "scenario")
 
 
-def steps_frame(results: Sequence["Result"]) -> "pd.DataFrame":
+@dataclass
+class Result:
+    """One run: labelled arrays (SI units) plus what determined it.
+
+    ``columns`` holds one array per ``steps.csv`` column (:data:`STEP_COLUMNS` less the three
+    id columns); ``diagnostics`` the controller's own per-step values; ``meta`` the controller
+    parameters, input hashes and library versions; ``metrics`` the ``runs.csv`` metrics.
+    """
+
+    run_id: str
+    controller: str
+    scenario: str
+    columns: dict[str, np.ndarray]
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, float] = field(default_factory=dict)
+    ts: float = 0.1
+
+    @property
+    def n(self) -> int:
+        """Number of recorded steps."""
+        return len(self.columns["t"])
+
+    def to_pandas(self) -> "pd.DataFrame":
+        """The run as a tidy DataFrame, one row per step (the ``steps.csv`` schema)."""
+        return steps_frame([self])
+
+
+def steps_frame(results: Sequence[Result]) -> "pd.DataFrame":
     """One tidy DataFrame of all steps of ``results`` (diagnostics as ``diag_<name>``)."""
     import pandas as pd
 
@@ -75,7 +105,7 @@ def steps_frame(results: Sequence["Result"]) -> "pd.DataFrame":
     return apply_dtypes(df)
 
 
-def runs_frame(results: Sequence["Result"], failures: Iterable[dict[str, Any]] = ()) -> "pd.DataFrame":
+def runs_frame(results: Sequence[Result], failures: Iterable[dict[str, Any]] = ()) -> "pd.DataFrame":
     """One row per run: ids, status, metrics, parameters, input hashes and library versions.
     ``failures`` are rows of runs that did not finish (``status = "failed"`` with ``error``)."""
     import pandas as pd
@@ -112,7 +142,7 @@ def write_csv(df: "pd.DataFrame", path: Path) -> None:
     write_atomic(path, lambda fh: df.to_csv(fh, index=False, float_format="%.10g"))
 
 
-def write_results(out: str | Path, results: Sequence["Result"], failures: Iterable[dict[str, Any]] = (),
+def write_results(out: str | Path, results: Sequence[Result], failures: Iterable[dict[str, Any]] = (),
                   manifest: dict[str, Any] | None = None) -> dict[str, Path]:
     """Write ``steps.csv``, ``runs.csv`` and ``manifest.json`` into ``out``, each atomically."""
     out = Path(out)

@@ -6,7 +6,8 @@ apply the (optionally delayed) command through the actuator limits (Eqs. 9–10,
 every controller), record, integrate Eq. 6 with what the wheels produce (gain error, slip; see
 :mod:`workbench.disturbance`).
 Tracking errors are recomputed afterwards from the recorded poses (vectorised), so the loop
-only does what the robot does.
+only does what the robot does. :func:`make_result` turns the loop's record into a
+:class:`~workbench.results.Result` (the batched loop of :mod:`workbench.sweep.batch` uses it too).
 """
 
 from __future__ import annotations
@@ -14,54 +15,29 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-import workbench
-from workbench import metrics
+from workbench._version import __version__
 from workbench.controllers import Controller
 from workbench.disturbance import DisturbanceRun
 from workbench.errors import SimulationError
 from workbench.files import sha256_text
 from workbench.kinematics import INTEGRATORS
 from workbench.limits import apply_limits
+from workbench.manifest import run_meta
+from workbench.metrics import compute as compute_metrics
+from workbench.results import Result
 from workbench.robot import Pose
 from workbench.scenario import LoadedScenario
-from workbench.tracking import wrap_array
+from workbench.tracking import tracking_errors
 from workbench.trajectory import Reference
+
+__all__ = ["LOOP_COLUMNS", "Result", "make_result", "run_id_for", "simulate"]
 
 #: Columns recorded inside the loop, in order.
 LOOP_COLUMNS = ("x", "y", "theta", "v_cmd", "omega_cmd", "v", "omega", "s_right", "s_left", "saturated", "accel_limited")
-
-
-@dataclass
-class Result:
-    """One run: labelled arrays (SI units) plus what determined it.
-
-    ``columns`` holds one array per ``steps.csv`` column; ``diagnostics`` the controller's own
-    per-step values; ``meta`` the controller parameters, input hashes and library versions.
-    """
-
-    run_id: str
-    controller: str
-    scenario: str
-    columns: dict[str, np.ndarray]
-    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
-    meta: dict[str, Any] = field(default_factory=dict)
-    metrics: dict[str, float] = field(default_factory=dict)
-    ts: float = 0.1
-
-    @property
-    def n(self) -> int:
-        return len(self.columns["t"])
-
-    def to_pandas(self) -> Any:
-        """The run as a tidy DataFrame, one row per step (the ``steps.csv`` schema)."""
-        from workbench.results import steps_frame
-
-        return steps_frame([self])
 
 
 def run_id_for(loaded: LoadedScenario, controller: Controller) -> str:
@@ -71,7 +47,7 @@ def run_id_for(loaded: LoadedScenario, controller: Controller) -> str:
         "scenario": loaded.scenario.model_dump(mode="json"),
         "controller": controller.name,
         "params": controller.params,
-        "workbench": workbench.__version__,
+        "workbench": __version__,
     }
     if key["scenario"].get("disturbance") is None:  # runs without disturbance keep their old ids
         key["scenario"].pop("disturbance", None)
@@ -111,36 +87,36 @@ def simulate(loaded: LoadedScenario, controller: Controller, reference: Referenc
             diag[name][k] = controller.diagnostics.get(name, np.nan)
         v_act, w_act = dist.wheels(k, s_r, s_l, axle) if dist else (lim.v, lim.omega)
         x, y, th = advance(x, y, th, v_act, w_act, ts)
-    return _result(loaded, controller, ref, rec, ctime, diag)
+    return make_result(loaded, controller, ref, rec, ctime, diag)
 
 
-def _result(loaded: LoadedScenario, controller: Controller, ref: Reference, rec: np.ndarray,
-            ctime: np.ndarray, diag: dict[str, np.ndarray]) -> Result:
+def make_result(loaded: LoadedScenario, controller: Controller, ref: Reference, rec: np.ndarray,
+                ctime: np.ndarray, diag: dict[str, np.ndarray]) -> Result:
+    """The :class:`~workbench.results.Result` of a finished loop.
+
+    ``rec`` holds one row per step in the order of :data:`LOOP_COLUMNS`, ``ctime`` the controller
+    call times [ns], ``diag`` the controller's diagnostics. The tracking errors (Eqs. 11–14) are
+    computed here from the recorded poses and the reference; the metrics from those errors.
+    """
     sc = loaded.scenario
     n = len(rec)
     cols = {name: rec[:, i] for i, name in enumerate(LOOP_COLUMNS)}
     x, y, th = cols["x"], cols["y"], cols["theta"]
-    xr, yr, thr = ref.x[:n], ref.y[:n], ref.theta[:n]
-    dx, dy = xr - x, yr - y
-    c, s = np.cos(th), np.sin(th)
-    e1, e2 = c * dx + s * dy, -s * dx + c * dy
+    xr, yr, thr = ref.x[:n].copy(), ref.y[:n].copy(), ref.theta[:n].copy()
     kappa = sc.robot.wheel_radius
     out = {
         "step": np.arange(n), "t": ref.t[:n].copy(), "x": x, "y": y, "theta": th,
-        "x_ref": xr.copy(), "y_ref": yr.copy(), "theta_ref": thr.copy(),
+        "x_ref": xr, "y_ref": yr, "theta_ref": thr,
         "v_ref": ref.v[:n].copy(), "omega_ref": ref.omega[:n].copy(),
-        "e1": e1, "e2": e2, "e3": wrap_array(thr - th), "range_error": np.hypot(e1, e2),
-        "heading_error": np.arctan2(e2, e1),
+        **tracking_errors(x, y, th, xr, yr, thr),
         "v_cmd": cols["v_cmd"], "omega_cmd": cols["omega_cmd"], "v": cols["v"], "omega": cols["omega"],
         "wheel_speed_right": cols["s_right"] / kappa, "wheel_speed_left": cols["s_left"] / kappa,
         "saturated": cols["saturated"].astype(bool), "accel_limited": cols["accel_limited"].astype(bool),
         "compute_time_s": ctime * 1e-9,
     }
     out["limited"] = out["saturated"] | out["accel_limited"]
-    from workbench.manifest import run_meta
-
     meta = run_meta(loaded, controller)
     if sc.disturbance is not None:
         meta.update(sc.disturbance.meta())
-    values = metrics.compute(out, sc.simulation.ts, sc.metrics.settling_band, (cols["s_right"], cols["s_left"]))
+    values = compute_metrics(out, sc.simulation.ts, sc.metrics.settling_band, (cols["s_right"], cols["s_left"]))
     return Result(run_id_for(loaded, controller), controller.name, sc.name, out, diag, meta, values, sc.simulation.ts)

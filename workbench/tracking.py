@@ -63,3 +63,21 @@ def tracking_error(x: float, y: float, theta: float, x_ref: float, y_ref: float,
     e1 = c * dx + s * dy
     e2 = -s * dx + c * dy
     return TrackingError(e1, e2, wrap(theta_ref - theta), math.hypot(e1, e2), math.atan2(e2, e1))
+
+
+def tracking_errors(x: np.ndarray, y: np.ndarray, theta: np.ndarray, x_ref: np.ndarray, y_ref: np.ndarray,
+                    theta_ref: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`tracking_error` for arrays of poses: ``e1, e2, e3, range_error, heading_error``.
+
+    Examples
+    --------
+    >>> e = tracking_errors(np.zeros(2), np.zeros(2), np.array([0.0, -math.pi / 2]),
+    ...                     np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([0.0, math.pi]))
+    >>> [e[k].round(12).tolist() for k in ("e1", "e2", "e3", "range_error", "heading_error")]
+    [[1.0, -1.0], [0.0, 0.0], [0.0, -1.570796326795], [1.0, 1.0], [0.0, 3.14159265359]]
+    """
+    dx, dy = np.asarray(x_ref, float) - x, np.asarray(y_ref, float) - y
+    c, s = np.cos(theta), np.sin(theta)
+    e1, e2 = c * dx + s * dy, -s * dx + c * dy
+    return {"e1": e1, "e2": e2, "e3": wrap_array(np.asarray(theta_ref, float) - theta),
+            "range_error": np.hypot(e1, e2), "heading_error": np.arctan2(e2, e1)}

@@ -20,7 +20,7 @@ import numpy as np
 from workbench.controllers import Controller
 from workbench.errors import SimulationError
 from workbench.scenario import LoadedScenario
-from workbench.simulate import LOOP_COLUMNS, Result, _result
+from workbench.simulate import LOOP_COLUMNS, Result, make_result
 from workbench.trajectory import Reference
 
 Law = Callable[[Controller, np.ndarray, np.ndarray, np.ndarray, float, float], tuple[np.ndarray, np.ndarray]]
@@ -103,4 +103,4 @@ def simulate_batch(runs: Sequence[LoadedScenario], controller: Controller, refer
         ct, st = np.cos(th), np.sin(th)
         d = v * ts
         x, y, th = x + d * (sinc * ct - cosc * st), y + d * (sinc * st + cosc * ct), th + dth
-    return [_result(run, controller, reference, rec[i], ctime.copy(), {}) for i, run in enumerate(runs)]
+    return [make_result(run, controller, reference, rec[i], ctime.copy(), {}) for i, run in enumerate(runs)]
