@@ -38,16 +38,26 @@ def test_batched_runs_equal_single_runs(scenario, options):
 
 
 def test_disturbed_runs_and_other_laws_take_the_one_run_loop():
+    """Each active disturbance, another law or another integrator sends a run to simulate(); an
+    inactive [disturbance] table (all zeros) does not."""
+    from workbench.disturbance import Disturbance
+
     base = load_scenario(ROOT / "scenarios" / "paper.toml")
     sc = base.scenario
     ref = sc.reference()
     kan = build("kanayama", ControllerContext(sc.robot, sc.simulation.ts, ref))
     sam = build("samson", ControllerContext(sc.robot, sc.simulation.ts, ref))
-    noisy = LoadedScenario(sc.model_copy(update={"disturbance": sc.disturbance or None}), None, "")
-    assert can_batch(noisy, kan) and not can_batch(base, sam)
-    from workbench.disturbance import Disturbance
 
-    assert not can_batch(LoadedScenario(sc.model_copy(update={"disturbance": Disturbance(delay=1)}), None, ""), kan)
+    def with_(**update):
+        return LoadedScenario(sc.model_copy(update=update), None, "")
+
+    assert sc.disturbance is None and can_batch(base, kan) and not can_batch(base, sam)
+    assert can_batch(with_(disturbance=Disturbance()), kan)
+    for dist in (Disturbance(pose_noise=[0.01, 0.0, 0.0]), Disturbance(wheel_gain=[1.0, 0.97]),
+                 Disturbance(slip=0.1), Disturbance(delay=1)):
+        assert dist.is_active() and not can_batch(with_(disturbance=dist), kan), dist
+    euler = sc.simulation.model_copy(update={"integrator": "euler"})
+    assert not can_batch(with_(simulation=euler), kan)
 
 
 def test_a_sweep_chunk_gives_the_same_rows_batched_or_not(tmp_path):

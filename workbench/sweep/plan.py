@@ -296,8 +296,26 @@ def run_id(scenario: dict[str, Any], controller: str, options: dict[str, Any], f
 
     Examples
     --------
-    >>> run_id({"a": 1}, "kanayama", {}, {}) == run_id({"a": 1}, "kanayama", {}, {})
+    The id is the first 16 hex digits of the SHA-256 of that key as canonical JSON (sorted keys),
+    a file entering by its own SHA-256:
+
+    >>> import hashlib
+    >>> key = {"controller": "kanayama", "files": {"rulebase": hashlib.sha256(b"x = 1").hexdigest()},
+    ...        "options": {"kx": 1.0}, "scenario": {"a": 1}, "workbench": workbench.__version__}
+    >>> expected = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    >>> run_id({"a": 1}, "kanayama", {"kx": 1.0}, {"rulebase": "x = 1"}) == expected
     True
+
+    so each part changes it, and the order of keys does not:
+
+    >>> base = run_id({"a": 1, "b": 2}, "kanayama", {"kx": 1.0}, {"rulebase": "x = 1"})
+    >>> base == run_id({"b": 2, "a": 1}, "kanayama", {"kx": 1.0}, {"rulebase": "x = 1"})
+    True
+    >>> base in {run_id({"a": 1, "b": 3}, "kanayama", {"kx": 1.0}, {"rulebase": "x = 1"}),
+    ...          run_id({"a": 1, "b": 2}, "samson", {"kx": 1.0}, {"rulebase": "x = 1"}),
+    ...          run_id({"a": 1, "b": 2}, "kanayama", {"kx": 2.0}, {"rulebase": "x = 1"}),
+    ...          run_id({"a": 1, "b": 2}, "kanayama", {"kx": 1.0}, {"rulebase": "x = 2"})}
+    False
     """
     key = {"scenario": scenario, "controller": controller, "options": options,
            "files": {k: sha256_text(v) for k, v in files.items()}, "workbench": workbench.__version__}
