@@ -1,0 +1,90 @@
+"""Sweep resume after a kill between writing a run's steps and its runs.csv row: the resumed
+folder holds every run once in runs.csv and exactly one complete block of steps per run."""
+
+from __future__ import annotations
+
+import os
+
+import pandas as pd
+import pytest
+
+from tests.conftest import ROOT
+from workbench.sweep.engine import run_sweep
+
+N_STEPS = 31        # duration 3 s at Ts = 0.1 s: t = 0, 0.1, …, 3.0
+SPEC = f"""
+scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
+controllers = ["kanayama", "samson"]
+seed = 3
+samples = 3
+[set]
+"scenario.simulation.duration" = 3.0
+[[axes]]
+location = "start.distance"
+random = "uniform"
+low = 0.2
+high = 1.0
+"""
+
+
+def _spec(tmp_path):
+    path = tmp_path / "resume.toml"
+    path.write_text(SPEC, encoding="utf-8")
+    return path
+
+
+def assert_one_block_per_run(out):
+    """runs.csv: each run once; steps.csv: per run exactly one contiguous block of steps 0 … 30."""
+    runs = pd.read_csv(out / "runs.csv", dtype={"run_id": str})
+    steps = pd.read_csv(out / "steps.csv", dtype={"run_id": str})
+    assert runs["run_id"].is_unique and len(runs) == 6
+    assert set(steps["run_id"]) == set(runs["run_id"])
+    blocks = (steps["run_id"] != steps["run_id"].shift()).cumsum()
+    per_block = steps.groupby(blocks)["run_id"].first()
+    assert per_block.is_unique, "a run's steps are split into more than one block"
+    for run_id, block in steps.groupby("run_id"):
+        assert block["step"].tolist() == list(range(N_STEPS)), run_id
+    return runs, steps
+
+
+def test_resume_after_steps_were_written_but_not_their_runs_rows(tmp_path):
+    """Cut the last two runs.csv rows (and leave half a steps line) as a kill right after the steps
+    append would: the resume reruns exactly those two runs and their steps appear once."""
+    spec, out = _spec(tmp_path), tmp_path / "out"
+    first = run_sweep(spec, out, workers=1)
+    assert first.ok == 6
+    complete, _ = assert_one_block_per_run(out)
+    lines = (out / "runs.csv").read_text(encoding="utf-8").splitlines(keepends=True)
+    (out / "runs.csv").write_text("".join(lines[:-2]), encoding="utf-8")      # rows of the last 2 runs lost
+    with open(out / "steps.csv", "a", encoding="utf-8") as fh:
+        fh.write(f"{complete['run_id'].iloc[-1]},kanayama,paper,0,0.0,1.1")   # and a half-written line
+    again = run_sweep(spec, out, workers=1)
+    assert (again.skipped, again.ok) == (4, 2)
+    runs, _ = assert_one_block_per_run(out)
+    assert set(runs["run_id"]) == set(complete["run_id"])
+
+
+def test_a_real_interruption_inside_the_append(tmp_path, monkeypatch):
+    """Interrupt the sweep at the first fsync, which follows the steps append of the first finished
+    batch and precedes its runs.csv rows; then resume without the interruption."""
+    spec, out = _spec(tmp_path), tmp_path / "out"
+    real = os.fsync
+    seen: list[int] = []
+
+    def killed(fd):
+        real(fd)
+        seen.append(fd)
+        if len(seen) == 1 and os.path.basename(os.readlink(f"/proc/self/fd/{fd}")) == "steps.csv":
+            raise KeyboardInterrupt("killed between the steps and the runs.csv row")
+
+    monkeypatch.setattr(os, "fsync", killed)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, out, workers=1)
+    monkeypatch.setattr(os, "fsync", real)
+    steps = pd.read_csv(out / "steps.csv", dtype={"run_id": str})
+    runs = pd.read_csv(out / "runs.csv", dtype={"run_id": str})
+    orphans = set(steps["run_id"]) - set(runs["run_id"])
+    assert orphans, "the interruption did not leave steps without their runs.csv row"
+    again = run_sweep(spec, out, workers=1)
+    assert again.ok + again.skipped == 6 and again.ok >= len(orphans)
+    assert_one_block_per_run(out)
