@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.mpc.closed_form import decay_powers, hessian_and_gradient, horizon_gain
+from tests.mpc_reference import cost, lstsq_solution, prediction_by_simulation
+from workbench.mpc.closed_form import decay_powers, hessian_and_gradient, horizon_gain, stacked_prediction
 from workbench.mpc.discrete import discretise
 from workbench.mpc.model import python_control_matrices
 from workbench.mpc.optimal import solve_optimal
@@ -24,38 +25,6 @@ def segment(rng: np.random.Generator, h: int) -> tuple[np.ndarray, np.ndarray]:
     return v, w
 
 
-def psd_sqrt(m: np.ndarray) -> np.ndarray:
-    """Symmetric square root of a PSD matrix (eigen-decomposition; singular allowed)."""
-    lam, vec = np.linalg.eigh(m)
-    return vec @ np.diag(np.sqrt(np.clip(lam, 0.0, None))) @ vec.T
-
-
-def lstsq_solution(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, a_r: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """U* by a generic least-squares solve, the prediction stacked by simulating unit responses.
-
-    Independent of :mod:`workbench.mpc.closed_form`: the columns of F and G are trajectories of
-    the time-varying model from unit initial errors and unit input pulses.
-    """
-    h = a.shape[0]
-
-    def simulate(e0: np.ndarray, u: np.ndarray) -> np.ndarray:
-        x, out = e0.copy(), []
-        for i in range(h):
-            x = a[i] @ x + b[i] @ u[i]
-            out.append(x)
-        return np.concatenate(out)
-
-    zero_u = np.zeros((h, 2))
-    f = np.column_stack([simulate(np.eye(3)[j], zero_u) for j in range(3)])
-    g = np.column_stack([simulate(np.zeros(3), np.eye(2 * h)[j].reshape(h, 2)) for j in range(2 * h)])
-    e_r = np.concatenate([np.linalg.matrix_power(a_r, i) @ e for i in range(1, h + 1)])
-    qs, rs = psd_sqrt(q), psd_sqrt(r)
-    qbar, rbar = np.kron(np.eye(h), qs), np.kron(np.eye(h), rs)
-    lhs = np.vstack((qbar @ g, rbar))
-    rhs = np.concatenate((qbar @ (e_r - f @ e), np.zeros(2 * h)))
-    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
-
-
 @pytest.mark.parametrize("h", [1, 2, 4, 8, 16])
 @pytest.mark.parametrize("method", ["euler", "zoh", "tustin"])
 @pytest.mark.parametrize("seed", range(4))
@@ -68,6 +37,9 @@ def test_closed_form_equals_least_squares(h: int, method: str, seed: int) -> Non
     a_fast, b_fast = discretise(v, w, 0.1, method)
     u = horizon_gain(a_fast, b_fast, Q, R, decay_powers(A_R, h)) @ e
     ref = lstsq_solution(a, b, Q, R, A_R, e)
+    # two double-precision solves of one problem whose Hessian has a condition number of at most
+    # 7.6e3 on these cases (h up to 16, R = 1e-3·I): ~1e-12 relative expected (measured 1.1e-13);
+    # 1e-9 leaves a margin of 1000 for other BLAS builds
     assert np.abs(u - ref).max() <= 1e-9 * max(1.0, np.abs(ref).max())
 
 
@@ -85,6 +57,7 @@ def test_closed_form_equals_least_squares_general_weights(seed: int) -> None:
     a, b = discretise(v, w, 0.1, "euler")
     e = rng.normal(size=3)
     u = horizon_gain(a, b, q, r, decay_powers(a_r, h)) @ e
+    # as above (condition number ≤ 7 here, measured agreement 1e-15); 1e-8 is the same margin as np.allclose's default
     assert np.allclose(u, lstsq_solution(a, b, q, r, a_r, e), rtol=1e-8, atol=1e-10)
 
 
@@ -98,17 +71,47 @@ def test_closed_form_equals_control_optimal(h: int, seed: int) -> None:
     e = rng.normal(scale=[0.1, 0.1, 0.3])
     u = horizon_gain(a, b, Q, R, decay_powers(A_R, h)) @ e
     ref = solve_optimal(a, b, Q, R, A_R, e, 0.1).ravel()
+    # SLSQP stops at ftol = 1e-14 on the cost; a cost error δJ moves U by ~√(δJ/λ_min(H)) with
+    # λ_min ~ 1e-3 (R), i.e. ~3e-6 (measured 5e-7): 1e-4 is the solver's accuracy with a margin, not ours
     assert np.abs(u - ref).max() <= 1e-4 * max(1.0, np.abs(ref).max())
 
 
-def test_hessian_and_gradient_give_the_closed_form() -> None:
-    """H⁻¹c (the QP's unconstrained optimum) is the closed form's U*."""
+def test_stacked_prediction_is_the_models_unit_responses() -> None:
+    """F and G equal the responses of the time-varying model to unit errors and unit moves, built
+    by running the model forward (tests/mpc_reference.py); the arithmetic is the same products in
+    another order, so they agree to rounding (1e-14 on entries of order 1)."""
+    rng = np.random.default_rng(11)
+    for h in (1, 3, 6):
+        v, w = segment(rng, h)
+        a, b = python_control_matrices(v, w, 0.1, "zoh")
+        f, g = stacked_prediction(a, b)
+        f_ref, g_ref = prediction_by_simulation(a, b)
+        assert np.abs(f - f_ref).max() < 1e-14 and np.abs(g - g_ref).max() < 1e-14
+
+
+def test_hessian_and_gradient_are_the_derivatives_of_the_cost() -> None:
+    """The QP's cost is J(U) = Uᵀ H U − 2 cᵀ U + const. H and c are compared with central differences
+    of J computed by running the model forward (tests/mpc_reference.cost), which share nothing
+    with closed_form.py: for a quadratic, c = −(J(δeᵢ) − J(−δeᵢ))/(4δ) and
+    H_ij = (J(δeᵢ+δeⱼ) − J(δeᵢ−δeⱼ) − J(−δeᵢ+δeⱼ) + J(−δeᵢ−δeⱼ))/(8δ²) hold exactly, so the only
+    error is rounding of J (|J| ≲ 10 at δ = 1: ~1e-15, bound 1e-11)."""
     rng = np.random.default_rng(3)
-    v, w = segment(rng, 6)
-    a, b = discretise(v, w, 0.1, "zoh")
+    h = 6
+    v, w = segment(rng, h)
+    a, b = python_control_matrices(v, w, 0.1, "zoh")
     e = rng.normal(size=3)
-    hess, grad = hessian_and_gradient(a, b, Q, R, decay_powers(A_R, 6), e)
-    assert np.allclose(np.linalg.solve(hess, grad), horizon_gain(a, b, Q, R, decay_powers(A_R, 6)) @ e, atol=1e-12)
+    hess, grad = hessian_and_gradient(a, b, Q, R, decay_powers(A_R, h), e)
+
+    def j(u: np.ndarray) -> float:
+        return cost(a, b, Q, R, A_R, e, u)
+
+    unit = np.eye(2 * h)
+    c = np.array([-(j(unit[i]) - j(-unit[i])) / 4.0 for i in range(2 * h)])
+    hh = np.array([[(j(unit[i] + unit[k]) - j(unit[i] - unit[k]) - j(-unit[i] + unit[k]) + j(-unit[i] - unit[k])) / 8.0
+                    for k in range(2 * h)] for i in range(2 * h)])
+    assert np.abs(hess - hh).max() < 1e-11 and np.abs(grad - c).max() < 1e-11
+    # and its minimiser H⁻¹c is the least-squares optimum of the same problem
+    assert np.allclose(np.linalg.solve(hess, grad), lstsq_solution(a, b, Q, R, A_R, e), rtol=1e-9, atol=1e-12)
 
 
 def test_a_r_is_used() -> None:
