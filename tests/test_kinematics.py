@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from workbench.kinematics import INTEGRATORS, arc, euler, rk4
+from workbench.kinematics import INTEGRATORS, arc, euler, rk4, unicycle
 
 
 @pytest.mark.parametrize("v, omega, theta0, ts", [
@@ -20,10 +20,22 @@ def test_arc_equals_closed_form_circle(v, omega, theta0, ts):
     assert got == pytest.approx(expected, abs=1e-14)
 
 
-def test_arc_is_exact_on_a_straight_line():
-    """ω = 0: the straight line, exactly."""
-    x, y, th = arc(1.0, 2.0, 0.5, 0.4, 0.0, 0.1)
-    assert (x, y, th) == pytest.approx((1.0 + 0.04 * math.cos(0.5), 2.0 + 0.04 * math.sin(0.5), 0.5), abs=1e-15)
+@pytest.mark.parametrize("x0, y0, theta0, v, ts", [
+    (1.0, 2.0, 0.5, 0.4, 0.1), (-0.3, 0.7, 2.0, 0.25, 0.2), (0.0, 0.0, -2.5, -0.3, 0.1),
+    (2.0, -1.0, -1.0, 0.5, 1.5), (0.5, 0.5, math.pi, 0.1, 0.033), (0.0, 0.0, 7.0, 0.2, 0.1)])
+@pytest.mark.parametrize("omega", [0.0, -0.0])
+def test_arc_is_the_straight_line_when_omega_is_zero(x0, y0, theta0, v, ts, omega):
+    """ω = 0 (either sign): the straight line x + v·Ts·cos θ, y + v·Ts·sin θ, heading unchanged, to
+    the last bit (the branch multiplies by exactly 1 and 0), in every quadrant and backwards."""
+    d = v * ts
+    assert arc(x0, y0, theta0, v, omega, ts) == (x0 + d * math.cos(theta0), y0 + d * math.sin(theta0), theta0)
+
+
+@pytest.mark.parametrize("omega", [5e-324, -5e-324, 1e-300, 1e-200])
+def test_arc_is_continuous_at_omega_zero(omega):
+    """The tiniest nonzero turns take the other branch and land where ω = 0 does (a few ulps)."""
+    straight = arc(0.3, -0.2, 1.1, 0.4, 0.0, 0.1)
+    assert arc(0.3, -0.2, 1.1, 0.4, omega, 0.1) == pytest.approx(straight, rel=1e-15, abs=1e-300)
 
 
 @pytest.mark.parametrize("dth", [1e-12, 0.999e-6, 1.001e-6, 1e-3])
@@ -49,3 +61,23 @@ def test_euler_and_rk4_converge_to_the_arc_at_their_orders():
     assert 3.5 < err(euler, 0.1) / err(euler, 0.05) < 4.5
     assert 25 < err(rk4, 0.1) / err(rk4, 0.05) < 40
     assert set(INTEGRATORS) == {"arc", "euler", "rk4"}
+
+
+def test_unicycle_and_euler_by_hand_off_the_axes():
+    """θ = π/3, v = 0.5, ω = −2: ẋ = 0.5·cos(π/3) = 0.25, ẏ = 0.5·sin(π/3); one Euler step of 0.2 s."""
+    assert unicycle(0.0, (1.0, 2.0, math.pi / 3), (0.5, -2.0)) == pytest.approx((0.25, 0.25 * math.sqrt(3), -2.0), abs=1e-15)
+    assert euler(1.0, 2.0, math.pi / 3, 0.5, -2.0, 0.2) == pytest.approx(
+        (1.0 + 0.2 * 0.25, 2.0 + 0.2 * 0.25 * math.sqrt(3), math.pi / 3 - 0.4), abs=1e-15)
+
+
+@pytest.mark.parametrize("theta0, v, omega, ts", [(0.0, 0.5, 3.0, 0.1), (2.2, -0.3, -7.0, 0.05), (-1.0, 0.2, 0.0, 0.3)])
+def test_rk4_is_the_classical_scheme_on_eq6(theta0, v, omega, ts):
+    """A textbook RK4 step of f = unicycle (k1 … k4 on the whole state), written here from scratch."""
+    x = (0.4, -0.1, theta0)
+    f = lambda s: unicycle(0.0, s, (v, omega))  # noqa: E731
+    k1 = f(x)
+    k2 = f(tuple(a + 0.5 * ts * b for a, b in zip(x, k1)))
+    k3 = f(tuple(a + 0.5 * ts * b for a, b in zip(x, k2)))
+    k4 = f(tuple(a + ts * b for a, b in zip(x, k3)))
+    expected = tuple(a + ts / 6.0 * (p + 2 * q + 2 * r + s) for a, p, q, r, s in zip(x, k1, k2, k3, k4))
+    assert rk4(*x, v, omega, ts) == pytest.approx(expected, abs=1e-15)
