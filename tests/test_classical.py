@@ -73,9 +73,14 @@ def test_started_on_a_circle_the_robot_drives_the_analytic_circle(tmp_path, cont
 @pytest.mark.parametrize("controller", ["kanayama", "samson"])
 @pytest.mark.parametrize("text, pose", [(LINE, "[0.0, -0.3, 0.0]"), (CIRCLE, "[0.8, 0.0, 1.0]")])
 def test_from_an_offset_the_robot_converges_to_the_reference(tmp_path, controller, text, pose):
+    """Both starts are 0.3 m from the reference's start point, from rest. Linearised, the default
+    gains decay e1 at K_x = 2 /s and e2, e3 as a critically damped pair at v_r·√K_y = 0.2·√50 ≈
+    1.41 /s (K_θ = 2√K_y), so by t = 18 s the error is ~0.3·(1 + 1.41·18)·e^(−1.41·18) ≈ 7e-11 m
+    (Samson's gains are faster still). The bound 1e-6 m allows 1e4 for the nonlinear approach and
+    the acceleration limit; measured at most 4e-10 m."""
     r = _run(tmp_path, text.format(pose=pose, wheels="[0.0, 0.0]"), controller)
     e = r.columns["range_error"]
-    assert e[0] > 0.25 and e[-20:].max() < 2e-3
+    assert e[0] == pytest.approx(0.3, abs=1e-12) and e[-20:].max() < 1e-6
 
 
 def test_kanayama_law_hand_calculation():
@@ -104,7 +109,10 @@ def test_kanayama_damps_with_the_speed_magnitude_when_reversing():
 
 
 def test_literal_kanayama_law_diverges_when_the_reference_reverses(tmp_path):
-    """On the paper's back-and-forth parabola the literal law loses the track; the default does not."""
+    """On the paper's back-and-forth parabola the literal law loses the track; the default does not.
+
+    Measured: total error 10.7 m (default) against 50.3 m (literal), whose error after the first
+    cusp never comes back; a factor 2 states "loses the track" with room for retuned numerics."""
     from workbench.runner import run_scenario
     from tests.conftest import ROOT
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from tests.conftest import run_cli
 from workbench.fuzzy.definition import load, loads
 from workbench.grading.diff import diff_markdown, diff_rulebases
@@ -28,7 +30,10 @@ def test_diff_finds_changed_term_and_rule():
     assert [(r.status, r.text_a, r.text_b) for r in d.rules] == [
         ("changed", "if range_error is M then v is M", "if range_error is M then v is F")]
     surfaces = {s["output"]: s["max_abs"] for s in d.surfaces}
-    assert surfaces["omega"] == 0.0 and surfaces["v"] > 0.05
+    # By hand: at range_error = 0.035 only M fires (N and F end and start there), so v is the centroid
+    # of the consequent: M's symmetric triangle [0.15, 0.25, 0.35] → 0.25, F's [0.25, 0.35, 0.45] →
+    # 0.35. The change of Z moves v by less (Z and VN conclude 0 and 0.05 m/s). ω is untouched.
+    assert surfaces["omega"] == 0.0 and surfaces["v"] == pytest.approx(0.1, abs=1e-9)
     md = diff_markdown(d)
     assert "changed: if range_error is M then v is M → now v is F" in md
     assert "largest |mine − paper|" in md
@@ -46,7 +51,10 @@ def test_added_and_removed_terms_and_rules(tmp_path):
     statuses = {r.status for r in d.rules}
     assert statuses == {"added", "removed"}
     (v,) = [s for s in d.surfaces if s["output"] == "v"]
-    assert v["inputs"] == ("range_error", "heading_error") and v["max_abs"] > 0.3
+    # By hand: where range_error is VF and heading_error NB (or PB) at their peaks, the starter says
+    # v is VF (trimf [0.35, 0.5, 0.5], centroid (a + b + c)/3 = 0.45) and the solution v is Z
+    # ([0, 0, 0.1], centroid 1/30): a difference of 0.45 − 1/30 = 5/12 m/s.
+    assert v["inputs"] == ("range_error", "heading_error") and v["max_abs"] == pytest.approx(5 / 12, abs=1e-6)
 
 
 def test_cli_diff_prints_and_writes(tmp_path):

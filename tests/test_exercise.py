@@ -37,7 +37,7 @@ def test_solution_full_marks_starter_low_but_runs(name, tmp_path):
     assert solution.score == solution.max_score, [(i.text, i.lines) for i in solution.items if i.earned == 0]
     assert starter.submission.valid
     assert all(run["ok"] for run in starter.runs.values())
-    assert starter.score <= 0.5 * starter.max_score
+    assert starter.score <= 0.5 * starter.max_score      # the exercise rule of docs/teaching.md: a starter scores low
 
 
 def _exercise(tmp_path: Path, rubric: str, scenarios: str | None = None) -> Path:
@@ -97,13 +97,27 @@ def test_hidden_scenario_outside_teacher_folder_warns(tmp_path):
     assert "scenarios[0].file" in warnings and "exercise.readme" in warnings
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "exercises").glob("*/**/*.toml")), ids=lambda p: str(p.relative_to(ROOT)))
-def test_shipped_exercise_rulebases_round_trip(path):
+def _shipped_rulebases() -> list[Path]:
     from workbench.check import kind_of
+
+    return [p for p in sorted((ROOT / "exercises").glob("*/**/*.toml")) if kind_of(p) == "rulebase"]
+
+
+RULEBASES = _shipped_rulebases()
+
+
+def test_every_exercise_ships_its_starter_and_solution_as_rule_bases():
+    """The round trip below runs on each exercise's starter and reference solution (and only on rule bases)."""
+    names = {str(p.relative_to(ROOT / "exercises")) for p in RULEBASES}
+    for name in EXERCISES:
+        info = load_exercise(ROOT / "exercises" / name).definition.exercise
+        assert f"{name}/{info.starter}" in names and f"{name}/{info.solution}" in names
+
+
+@pytest.mark.parametrize("path", RULEBASES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_shipped_exercise_rulebases_round_trip(path):
     from workbench.fuzzy.definition import dumps, load, loads
 
-    if kind_of(path) != "rulebase":
-        return
     rb = load(path)
     assert loads(dumps(rb), "again") == rb
 

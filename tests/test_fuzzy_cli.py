@@ -26,6 +26,8 @@ def test_eval_prints_outputs_and_explains_and_both_engines_agree() -> None:
     fast = run_cli("eval", "rulebases/paper.toml", "range_error=0.05", "heading_error=-0.5", "--json")
     ref = run_cli("eval", "rulebases/paper.toml", "range_error=0.05", "heading_error=-0.5", "--json", "--engine", "skfuzzy")
     a, b = json.loads(fast.stdout), json.loads(ref.stdout)
+    # The CLI prints each engine's value: measured 1e-16 (v) and 4e-6 rad/s (ω) apart here. 1e-3 is
+    # 4e-5 of ω's 26 rad/s range; how close the fast engine must be is test_fuzzy_engines' business.
     for o in ("v", "omega"):
         assert abs(a["outputs"][o] - b["outputs"][o]) < 1e-3
     text = run_cli("eval", "rulebases/paper.toml", "range_error=2", "heading_error=0", "--explain")
@@ -50,7 +52,9 @@ def test_convert_round_trip_through_fis(tmp_path: Path) -> None:
     a = json.loads(run_cli("eval", "rulebases/paper.toml", "range_error=0.3", "heading_error=1", "--json").stdout)
     b = json.loads(run_cli("eval", str(toml), "range_error=0.3", "heading_error=1", "--json").stdout)
     for o in ("v", "omega"):
-        assert abs(a["outputs"][o] - b["outputs"][o]) < 1e-2  # same system; resolution defaults may differ
+        # same system; .fis cannot hold lookup_refinement (32 comes back as the default 4), so the
+        # fast engine's tables differ: measured 3e-6 apart; 1e-2 only says "the same controller"
+        assert abs(a["outputs"][o] - b["outputs"][o]) < 1e-2
 
 
 def test_run_fuzzy_records_hash_and_per_step_diagnostics(tmp_path: Path) -> None:
@@ -62,7 +66,11 @@ def test_run_fuzzy_records_hash_and_per_step_diagnostics(tmp_path: Path) -> None
     assert len(runs["rulebase_sha256"].iloc[0]) == 64 and runs["param_engine"].iloc[0] == "fast"
     for col in ("diag_no_rule_fired", "diag_inputs_clipped", "diag_top_v", "diag_top_rule_v", "diag_top_omega"):
         assert col in steps.columns
-    assert runs["total_error"].iloc[0] < 25
+    # the CLI's run is the library's run (CSV keeps 10 significant digits)
+    from workbench.runner import run_scenario
+
+    (lib,) = run_scenario(ROOT / "scenarios" / "paper.toml", ["fuzzy"], {"fuzzy": {"firing_diagnostics": True}})
+    assert runs["total_error"].iloc[0] == pytest.approx(lib.metrics["total_error"], rel=1e-9)
 
 
 @pytest.mark.parametrize("args, expected", [

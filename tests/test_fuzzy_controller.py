@@ -35,10 +35,17 @@ def point(x: float = 0.5, y: float = 0.0, v: float = 0.2, w: float = 0.1) -> Ref
 
 @pytest.mark.parametrize("name", ["paper", "coupled", "correction"])
 def test_shipped_rulebases_track_the_paper_scenario(name: str) -> None:
+    """Tracking, against a reference that needs no controller: a robot that never moved from its
+    start would accumulate Σ_k |p_r(k) − p0| ≈ 209 m over the run; each shipped rule base gets below
+    a fifth of that (measured 16.4, 25.1, 32.1 m) and ends within a quarter of its 0.8 m start
+    distance over the last 5 s (measured at most 0.09 m)."""
     loaded, ref, ctl = controller({"rulebase": str(ROOT / "rulebases" / f"{name}.toml")})
     r = simulate(loaded, ctl, ref)
     err = np.hypot(r.columns["x"] - r.columns["x_ref"], r.columns["y"] - r.columns["y_ref"])
-    assert r.metrics["total_error"] < 40 and err[-50:].max() < 0.2, (name, r.metrics["total_error"])
+    x0, y0, _ = loaded.scenario.initial.pose
+    standing = np.hypot(r.columns["x_ref"] - x0, r.columns["y_ref"] - y0).sum()
+    assert r.metrics["total_error"] < 0.2 * standing, (name, r.metrics["total_error"], standing)
+    assert err[-50:].max() < 0.25 * err[0], (name, err[-50:].max())
     assert np.all(r.diagnostics["no_rule_fired"] == 0)
 
 
@@ -46,7 +53,10 @@ def test_both_engines_drive_the_robot_alike() -> None:
     loaded, ref, fast = controller({})
     _, _, sk = controller({"engine": "skfuzzy"})
     a, b = simulate(loaded, fast, ref), simulate(loaded, sk, ref)
-    assert abs(a.metrics["total_error"] - b.metrics["total_error"]) < 0.05 * b.metrics["total_error"]
+    # Each evaluation agrees to the fast engine's table bound (test_fuzzy_engines) and the tracking
+    # loop contracts (test_stability_run), so the runs' totals differ by the same order: measured
+    # 5e-6 relative. 1e-3 keeps a margin of 200 and fails an engine that drives the robot elsewhere.
+    assert abs(a.metrics["total_error"] - b.metrics["total_error"]) < 1e-3 * b.metrics["total_error"]
     assert a.meta["param_engine"] == "fast" and b.meta["param_engine"] == "skfuzzy"
     assert len(a.meta["rulebase_sha256"]) == 64
 

@@ -100,7 +100,10 @@ def test_hidden_scenarios_never_revealed(graded):
 def test_starter_scores_low_but_runs_and_hidden_fails_without_values(tmp_path):
     result = grade_class(EXERCISE, [STARTER], tmp_path, workers=1, figures=False)
     (g,) = result.graded
-    assert g.submission.valid and 0 < g.score < 60
+    # By item: it validates (10) and has no coverage hole (10); its wide range terms make it trail
+    # the reference by 5–6 cm, above the 3 cm mean-error limit on both scenarios (0 of 50), while it
+    # stays well inside the hidden 10 cm corridor (30): 50 of 100.
+    assert g.submission.valid and [i.earned for i in g.items] == [10, 10, 0, 30] and g.score == 50
     md = (tmp_path / "submissions" / "starter.toml" / "feedback.md").read_text(encoding="utf-8")
     assert "| failed | Mean position error from t = 3 s on | 0 / 50 | visible_eight: 0.05" in md
     assert "hidden scenario 1: failed |  |" in md

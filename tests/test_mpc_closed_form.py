@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.mpc_reference import cost, lstsq_solution, prediction_by_simulation
+from tests.mpc_reference import cost, lstsq_gain, lstsq_solution, prediction_by_simulation
 from workbench.mpc.closed_form import decay_powers, hessian_and_gradient, horizon_gain, stacked_prediction
 from workbench.mpc.discrete import discretise
 from workbench.mpc.model import python_control_matrices
@@ -115,8 +115,12 @@ def test_hessian_and_gradient_are_the_derivatives_of_the_cost() -> None:
 
 
 def test_a_r_is_used() -> None:
-    """The desired decay enters the law (a public port that drops F_r behaves as A_r = 0)."""
+    """The desired decay enters the law (a public port that drops F_r behaves as A_r = 0): with
+    A_r = 0.65·I and with A_r = 0 the gain is the independent least-squares one of that A_r, and
+    the two differ by a sizeable part of the gain (measured 30 % of its largest entry; 10 % asked)."""
     a, b = discretise(np.full(4, 0.3), np.full(4, 0.5), 0.1)
     l_065 = horizon_gain(a, b, Q, R, decay_powers(A_R, 4))
     l_0 = horizon_gain(a, b, Q, R, decay_powers(0.0 * A_R, 4))
-    assert np.abs(l_065 - l_0).max() > 1.0
+    assert np.allclose(l_065, lstsq_gain(a, b, Q, R, A_R), rtol=1e-9, atol=1e-9)
+    assert np.allclose(l_0, lstsq_gain(a, b, Q, R, 0.0 * A_R), rtol=1e-9, atol=1e-9)
+    assert np.abs(l_065 - l_0).max() > 0.1 * np.abs(l_0).max()

@@ -33,7 +33,11 @@ CIRCLE = Circle(name="circle", radius=0.5, speed=0.2)
 @pytest.mark.parametrize("traj", [LINE, CIRCLE], ids=["line", "circle"])
 @pytest.mark.parametrize("channel, sign", [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0)])
 def test_each_feedback_channel_reduces_its_error(name: str, traj, channel: int, sign: float) -> None:  # type: ignore[no-untyped-def]
-    """Starting with an error in one channel only, the closed loop shrinks that error within 2 s."""
+    """Starting with an error in one channel only, the closed loop shrinks that error within 2 s.
+
+    The law aims at e(k+i) = 0.65^i·e(k), i.e. 0.65^20 ≈ 2e-4·e0 after 20 samples; R > 0 and the
+    kinematics make the real loop slower (measured: at most 0.6 % of e0 left). Asking for 20 %
+    checks the sign and rough size of every channel's feedback, not a tuning."""
     ctl = build(name, context(traj))
     ref = sample(traj, TS, 200)
     e0 = np.zeros(3)
@@ -117,7 +121,13 @@ def runs() -> dict[tuple[str, str], object]:
 
 
 def test_figure8_converges_and_tracks(runs) -> None:  # type: ignore[no-untyped-def]
-    """On Klančar's figure-eight the MPC converges and then tracks within a few millimetres."""
+    """On Klančar's figure-eight the MPC converges and then tracks within a few millimetres.
+
+    Provenance: measured here (Klančar's start, 0.1 m from the reference, from rest): total error
+    1.21 m, settling time 0.8 s, largest error after 5 s 1.7 mm. For scale, the frozen-time loop
+    contracts by ρ ≤ 0.71 per sample (test_stability) and the Euler model's one-step error is
+    O(Ts²·v_r·ω_r) ~ 1e-3 m on this path. Bounds: 2 m, 3 s, 5 mm: margins of 1.7–4 that still fail
+    a controller that stops tracking or converges several times slower."""
     r = runs[("figure8", "mpc")]
     c = r.columns
     assert r.metrics["total_error"] < 2.0
@@ -127,7 +137,11 @@ def test_figure8_converges_and_tracks(runs) -> None:  # type: ignore[no-untyped-
 
 @pytest.mark.parametrize("name", ["mpc", "mpc_qp"])
 def test_paper_runs_through_both_cusps(runs, name: str) -> None:  # type: ignore[no-untyped-def]
-    """On Eq. 30 (cusps at 7.5 s and 22.5 s, v_r ≈ 0) the run is finite everywhere and stays on track."""
+    """On Eq. 30 (cusps at 7.5 s and 22.5 s, v_r ≈ 0) the run is finite everywhere and stays on track.
+
+    The sampled reference really stops there (|v_r| < 1e-3 m/s; measured 7e-5 and 2e-4). "On track"
+    is 2 cm, a quarter of the settling band's 5 cm: measured at most 5.4 mm (mpc) near the cusps and
+    7.1 mm from t = 6 s on, so a loss of the track at a cusp (the failure this guards) fails."""
     r = runs[("paper", name)]
     c = r.columns
     for key in ("x", "y", "theta", "v_cmd", "omega_cmd", "range_error"):

@@ -25,6 +25,8 @@ def test_at_zero_error_the_run_analysis_equals_the_reference_analysis():
     n = 60
     at_ref = analyse(ctl, ref, sc.simulation.ts, n)
     along = analyse_run(ctl, ref, sc.simulation.ts, np.zeros((n, 3)))
+    # J(k) comes from central differences of the law (δ = 1e-5 in stability_run), A − B·K from the
+    # law's own linearisation by the same differences: O(δ²) and ~1e-16/δ rounding, ≪ 1e-6
     assert along.columns["spectral_radius"] == pytest.approx(at_ref.columns["spectral_radius"], abs=1e-6)
 
 
@@ -46,7 +48,12 @@ def test_jacobian_of_the_feedforward_law_is_the_open_loop_error_dynamics():
 
 
 def test_fuzzy_law_is_differentiable_along_its_run_and_contracting_while_it_tracks():
-    """At e = 0 the paper's fuzzy law has no linearisation; at the errors of its own run it has one."""
+    """At e = 0 the paper's fuzzy law has no linearisation; at the errors of its own run it has one.
+
+    The law is piecewise smooth: it has kinks only where an input sits on a corner of a triangle or
+    trapezoid, which the run's errors hit by chance alone (measured: differentiable at all 90 steps;
+    0.9 tolerates a few). While it tracks (t ≥ 3 s, range error ≈ 2 cm) every frozen step contracts
+    (spectral radius < 1; measured at most 0.91, median 0.77)."""
     loaded, sc, ref, ctl = _ctx("fuzzy")
     result = simulate(loaded, ctl, ref)
     c = result.columns
@@ -57,7 +64,7 @@ def test_fuzzy_law_is_differentiable_along_its_run_and_contracting_while_it_trac
     assert not at_ref.columns["differentiable"].all()
     tracking = np.arange(n) >= 30                                       # after the approach
     assert along.columns["differentiable"][tracking].mean() > 0.9
-    assert np.median(along.columns["spectral_radius"][tracking]) < 1.0
+    assert along.columns["spectral_radius"][tracking].max() < 1.0
 
 
 def test_cli_along_run_writes_the_table_and_figure(tmp_path):

@@ -29,7 +29,10 @@ def test_eq30_reverse_mode_is_finite_continuous_and_reverses_at_the_cusps(ts):
     r = sample(PaperEq30(name="paper_eq30"), ts, int(round(30 / ts)) + 1, lookahead=0)
     assert np.isfinite(r.theta).all() and np.isfinite(r.v).all() and np.isfinite(r.omega).all()
     assert np.max(np.abs(r.omega)) < 13.0                       # bounded by Omega_max
-    assert np.max(np.abs(np.diff(r.theta))) < 0.35               # no π jump: continuous heading
+    # no π jump: continuous heading. The largest honest change is the ≈ 0.29 rad kink at a cusp
+    # (0.209 and 0.4189 are not exactly 2π/30 and 4π/30, so the path turns back at a small angle
+    # instead of retracing itself); a jump would be ≥ π − 0.29 ≈ 2.85 rad. 0.35 separates the two.
+    assert np.max(np.abs(np.diff(r.theta))) < 0.35
     # speed changes sign at each cusp (7.5 s and 22.5 s) and nowhere else
     sign_changes = r.t[1:][np.diff(np.sign(np.where(np.abs(r.v) < 1e-12, 0, r.v))) != 0]
     cusps = sorted({round(float(t) / 7.5) for t in sign_changes})
@@ -42,7 +45,9 @@ def test_eq30_forward_mode_keeps_speed_positive_and_jumps_the_heading():
     assert (r.v >= 0).all()
     jumps = np.abs(np.diff(r.theta))
     assert np.sum(jumps > 2.5) == 2                              # one π jump per cusp
-    assert np.abs(jumps[jumps > 2.5] - np.pi).max() < 0.4
+    # a jump is π less the cusp's kink (≤ 0.29 rad, see the reverse-mode test) and less one
+    # sample's turn (|ω_r|·Ts ≤ 0.12 rad): within 0.41 of π; measured 0.04 and 0.11
+    assert np.abs(jumps[jumps > 2.5] - np.pi).max() < 0.41
 
 
 def test_figure8_signals_match_the_analytic_derivatives():
