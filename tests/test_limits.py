@@ -47,6 +47,22 @@ def test_rate_limit_from_rest_takes_several_samples():
     assert s == 0.5 and not lim
 
 
+def test_rate_limit_at_exactly_the_limit_is_not_limited():
+    """A change of exactly β·Ts is allowed as it is and not flagged (Eq. 10 limits changes *above* it)."""
+    assert rate_limit(0.25, 0.0, 0.25) == (0.25, False)
+    assert rate_limit(-0.5, -0.25, 0.25) == (-0.5, False)
+
+
+def test_both_limits_are_on_by_default():
+    """apply_limits without the switches applies Eq. 9 and Eq. 10: (2 m/s, 0) from rest is first
+    cut to S_max = 0.5 (α = 4), then each wheel to β·Ts = 0.3."""
+    r = apply_limits(2.0, 0.0, 0.0, 0.0, 0.5, 13.0, 0.3, 0.1)
+    assert (r.v, r.omega, r.s_right, r.s_left, r.saturated, r.accel_limited) == (0.3, 0.0, 0.3, 0.3, True, True)
+    # Eq. 9 alone: α = max(2/0.5, 40/13, 1) = 4
+    s = apply_limits(2.0, 40.0, 0.0, 0.0, 0.5, 13.0, 0.3, 0.1, use_acceleration=False)
+    assert (s.v, s.omega, s.saturated, s.accel_limited) == (0.5, 10.0, True, False)
+
+
 def test_limits_can_be_switched_off():
     r = apply_limits(2.0, 40.0, 0.0, 0.0, 0.5, 13.0, 0.3, 0.1, use_saturation=False, use_acceleration=False)
     assert (r.v, r.omega, r.saturated, r.accel_limited) == (2.0, 40.0, False, False)

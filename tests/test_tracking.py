@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 
 from workbench.tracking import tracking_error, wrap, wrap_array
 
@@ -26,10 +27,32 @@ def test_error_frame_rotation_and_wrapping(pose, ref, expected):
     assert tuple(tracking_error(*pose, *ref)) == pytest.approx(expected, abs=1e-12)
 
 
-@pytest.mark.parametrize("angle, wrapped", [(0.0, 0.0), (PI, PI), (-PI, PI), (3 * PI, PI), (2 * PI + 0.1, 0.1), (-3 * PI / 2, PI / 2)])
+@pytest.mark.parametrize("angle, wrapped", [
+    (0.0, 0.0), (PI, PI), (-PI, PI), (3 * PI, PI), (2 * PI + 0.1, 0.1), (-3 * PI / 2, PI / 2),
+    (-3.0, -3.0), (-2.5, -2.5), (-PI + 0.5, -PI + 0.5), (-PI + 1e-9, -PI + 1e-9), (0.7, 0.7), (-0.7, -0.7),
+    (PI + 0.2, -PI + 0.2), (-PI - 0.2, PI - 0.2), (-7.0, -7.0 + 2 * PI), (100.0, 100.0 - 32 * PI)])
 def test_wrap_to_half_open_interval(angle, wrapped):
     assert wrap(angle) == pytest.approx(wrapped, abs=1e-12)
     assert wrap_array(np.array([angle]))[0] == pytest.approx(wrapped, abs=1e-12)
+
+
+@given(st.floats(-1e4, 1e4, allow_nan=False))
+def test_wrap_lands_in_the_half_open_interval_a_whole_number_of_turns_away(angle):
+    """wrap(a) ∈ (−π, π] and (a − wrap(a))/2π is an integer (to rounding of |a|)."""
+    w = wrap(angle)
+    assert -PI < w <= PI
+    turns = (angle - w) / (2 * PI)
+    assert turns == pytest.approx(round(turns), abs=1e-12 * max(1.0, abs(angle)))
+    assert wrap_array(np.array([angle]))[0] == pytest.approx(w, abs=1e-12 * max(1.0, abs(angle)))
+
+
+def test_wrap_array_computes_in_double_precision_whatever_it_is_given():
+    """float32 or integer input is wrapped in float64 (NumPy would otherwise keep float32)."""
+    angles = np.array([-3.0, 0.5, 4.0, 7.0])
+    expected = [wrap(float(a)) for a in angles.astype(np.float32)]
+    out = wrap_array(angles.astype(np.float32))
+    assert out.dtype == np.float64 and out.tolist() == pytest.approx(expected, abs=1e-15)
+    assert wrap_array(np.array([4, -4])).tolist() == pytest.approx([4 - 2 * PI, -4 + 2 * PI], abs=1e-15)
 
 
 def test_range_error_is_the_euclidean_distance():
