@@ -109,3 +109,79 @@ def test_csv_trajectory_bad_input_is_located(tmp_path, rows, header, message):
     _csv(tmp_path, rows, header)
     with pytest.raises(InputError, match=message):
         CsvTrajectory(name="csv", path="traj.csv").bind(tmp_path, "s.toml")
+
+
+def test_line_off_the_origin_by_hand():
+    """start (0.3, −0.2), heading 0.7 rad, 0.25 m/s: x = 0.3 + 0.25 cos(0.7) t, y = −0.2 + 0.25 sin(0.7) t."""
+    r = sample(Line(name="line", start=[0.3, -0.2], heading=0.7, speed=0.25), 0.1, 20, lookahead=0)
+    assert r.x == pytest.approx(0.3 + 0.25 * math.cos(0.7) * r.t, abs=1e-15)
+    assert r.y == pytest.approx(-0.2 + 0.25 * math.sin(0.7) * r.t, abs=1e-15)
+    assert r.v == pytest.approx(np.full(20, 0.25)) and r.theta == pytest.approx(np.full(20, 0.7)) and (r.omega == 0).all()
+
+
+@pytest.mark.parametrize("speed", [0.2, -0.2])
+def test_circle_off_the_origin_by_hand(speed):
+    """centre (0.4, −0.3), r = 0.5, start angle 1: x = 0.4 + 0.5 cos(1 + ωt), y = −0.3 + 0.5 sin(1 + ωt)
+    with ω = speed/r; the heading is the tangent, 1 + ωt ± π/2."""
+    r = sample(Circle(name="circle", center=[0.4, -0.3], radius=0.5, speed=speed, start_angle=1.0), 0.1, 30, lookahead=0)
+    w = speed / 0.5
+    a = 1.0 + w * r.t
+    assert r.x == pytest.approx(0.4 + 0.5 * np.cos(a), abs=1e-12)
+    assert r.y == pytest.approx(-0.3 + 0.5 * np.sin(a), abs=1e-12)
+    assert r.omega == pytest.approx(np.full(30, w)) and r.v == pytest.approx(np.full(30, 0.2))
+    assert np.cos(r.theta) == pytest.approx(np.cos(a + math.copysign(math.pi / 2, speed)), abs=1e-12)
+
+
+def test_a_circle_at_rest_faces_along_its_tangent_at_the_start():
+    r = sample(Circle(name="circle", radius=0.5, speed=0.0, start_angle=0.3), 0.1, 5, lookahead=0)
+    assert r.theta == pytest.approx(np.full(5, 0.3 + math.pi / 2)) and (r.v == 0).all()
+
+
+def test_figure8_off_its_default_centre_by_hand():
+    """centre (−1, 2), amplitudes (0.5, 0.3), period 20 s: x = −1 + 0.5 sin(2πt/20), y = 2 + 0.3 sin(4πt/20)."""
+    t = np.linspace(0, 20, 201)
+    x, y, *_ = reference_signals(Figure8(name="figure8", center=[-1.0, 2.0], amplitude=[0.5, 0.3], period=20.0), t)
+    assert x == pytest.approx(-1.0 + 0.5 * np.sin(2 * np.pi * t / 20), abs=1e-15)
+    assert y == pytest.approx(2.0 + 0.3 * np.sin(4 * np.pi * t / 20), abs=1e-15)
+
+
+def test_eq30_speed_is_the_derivative_of_the_printed_formula():
+    """|S_r| = √(ẋ² + ẏ²), ẋ = 0.7·0.209 cos(0.209t), ẏ = −0.7·0.4189 sin(0.4189t) (Eq. 16),
+    wherever the reference moves (at the two cusp samples it is below stop_speed, a stop)."""
+    t = np.linspace(0, 30, 301)
+    *_, v, _ = reference_signals(PaperEq30(name="paper_eq30"), t)
+    speed = np.hypot(0.7 * 0.209 * np.cos(0.209 * t), 0.7 * 0.4189 * np.sin(0.4189 * t))
+    moving = speed >= 5e-3
+    assert moving.sum() == 299 and np.abs(v[moving]) == pytest.approx(speed[moving], abs=1e-12)
+
+
+def test_stop_speed_separates_moving_from_stopped():
+    """On a circle of radius 0.5 m: at exactly stop_speed the reference moves (Ω_r = S_r/r by
+    Eq. 18); just below it counts as stopped (Ω_r = 0, module docstring). 1e-5 m/s against a
+    stop_speed of 1e-6 moves: the comparison is of speeds (squared on both sides)."""
+    def omega(speed, stop):
+        return sample(Circle(name="circle", radius=0.5, speed=speed, stop_speed=stop), 0.1, 3, lookahead=0).omega
+
+    assert omega(5e-3, 5e-3) == pytest.approx(np.full(3, 1e-2)) and (omega(4.9e-3, 5e-3) == 0).all()
+    assert omega(1e-5, 1e-6) == pytest.approx(np.full(3, 2e-5))
+
+
+def test_reference_points_are_the_samples():
+    """Reference.point(k) is sample k of every signal, as Python floats."""
+    r = sample(Circle(name="circle", radius=0.5, speed=0.2), 0.1, 12, lookahead=0)
+    assert r.ts == 0.1 and len(r) == 12
+    for k in (0, 5, 11):
+        p = r.point(k)
+        assert tuple(p) == (k, r.t[k], r.x[k], r.y[k], r.theta[k], r.v[k], r.omega[k])
+        assert all(type(v) is float for v in tuple(p)[1:])
+
+
+def test_a_csv_trajectory_holds_its_last_point_after_its_end(tmp_path):
+    """Past the file's last time the reference stays at its last point with zero speed (positions
+    are held, not zeroed); at exactly the last time it still moves."""
+    t = np.arange(0, 4.01, 0.1)
+    _csv(tmp_path, np.c_[t, 1.0 + 0.2 * t, 0.5 + 0.0 * t])
+    tr = CsvTrajectory(name="csv", path="traj.csv", smoothing=1e-9).bind(tmp_path, "s.toml")
+    x, y, _, v, _ = reference_signals(tr, np.array([2.0, 4.0, 4.5, 6.0]))
+    assert x == pytest.approx([1.4, 1.8, 1.8, 1.8], abs=1e-6) and y == pytest.approx([0.5] * 4, abs=1e-6)
+    assert v[:2] == pytest.approx([0.2, 0.2], abs=1e-3) and (v[2:] == 0).all()
