@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from workbench.metrics import METRICS, UNITS, compute
+from workbench.metrics import METRICS, UNITS, compute, settling_time
 
 
 def _cols():
@@ -38,3 +38,37 @@ def test_never_settling_gives_nan():
 
 def test_every_metric_has_a_unit():
     assert set(METRICS) == set(UNITS)
+
+
+def test_settling_time_edges_by_hand():
+    """Inside the band includes the band itself; a run inside from its first sample settles at its
+    first time (here 0.5 s, not 0); one excursion at 0.6 s settles at the next sample, 0.7 s."""
+    t = 0.5 + np.arange(5) * 0.1
+    on_band = {"t": t, "range_error": np.array([0.05, 0.05, 0.01, 0.05, 0.0])}
+    assert settling_time(on_band, 0.05) == 0.5
+    one = {"t": t, "range_error": np.array([0.01, 0.2, 0.01, 0.01, 0.01])}
+    assert settling_time(one, 0.05) == pytest.approx(0.7)
+    assert np.isnan(settling_time({"t": t, "range_error": np.array([0.0, 0.0, 0.0, 0.0, 0.06])}, 0.05))
+
+
+def test_compute_uses_a_5_cm_band_by_default():
+    """The documented default settling band is 0.05 m: an error of 0.06 m is outside it, 0.04 m inside."""
+    c = _cols()
+    c["range_error"] = np.array([0.06, 0.04, 0.04, 0.04, 0.04, 0.04])
+    assert compute(c, ts=0.1)["settling_time"] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("name, by_hand", [
+    ("total_error", 1.79), ("iae", 0.179), ("max_error", 1.0), ("limited_share", 2 / 6),
+    # NumPy's linear rule: position 0.95·(6 − 1) = 4.75, three quarters from the 5th to the 6th sorted value
+    ("compute_time_p95_s", 5e-3 + 0.75 * (0.2 - 5e-3)),
+    ("deadline_misses", 1)])
+def test_each_registered_metric_by_hand(name, by_hand):
+    assert METRICS[name](_cols(), 0.1, 0.05) == pytest.approx(by_hand)
+
+
+def test_wheel_speeds_can_be_passed_apart_from_the_columns():
+    """compute(…, wheel_speeds_mps=(S_R, S_L)) uses those, not columns of the same name."""
+    c = _cols()
+    got = compute(c, ts=0.1, wheel_speeds_mps=(np.full(6, 0.5), np.zeros(6)))["control_effort"]
+    assert got == pytest.approx(6 * 0.25 * 0.1)
