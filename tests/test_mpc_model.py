@@ -53,3 +53,17 @@ def test_euler_is_eq25() -> None:
     c = continuous_model(0.3, -2.0)
     assert np.allclose(d.A, np.eye(3) + 0.1 * c.A, atol=1e-15)
     assert np.allclose(d.B, 0.1 * c.B, atol=1e-15)
+
+
+def test_systems_name_their_signals() -> None:
+    """The python-control systems a user gets out carry the signal names of the error model."""
+    for sys in (continuous_model(0.2, 1.0), sampled_model(0.2, 1.0, 0.1, "zoh")):
+        assert sys.input_labels == ["u1", "u2"]
+        assert sys.state_labels == ["e1", "e2", "e3"] and sys.output_labels == ["e1", "e2", "e3"]
+
+
+def test_python_control_matrices_default_to_euler() -> None:
+    """Without a method: Eq. 25 (A = I + A_c·Ts) at each operating point."""
+    a, b = python_control_matrices(np.array([0.3, 0.0]), np.array([-2.0, 1.0]), 0.1)
+    assert a[0].tolist() == pytest.approx((np.eye(3) + 0.1 * continuous_model(0.3, -2.0).A).tolist(), abs=1e-15)
+    assert a[1][0, 1] == pytest.approx(0.1) and b[0].tolist() == [[0.1, 0.0], [0.0, 0.0], [0.0, 0.1]]
