@@ -65,5 +65,5 @@ def test_systems_name_their_signals() -> None:
 def test_python_control_matrices_default_to_euler() -> None:
     """Without a method: Eq. 25 (A = I + A_c·Ts) at each operating point."""
     a, b = python_control_matrices(np.array([0.3, 0.0]), np.array([-2.0, 1.0]), 0.1)
-    assert a[0].tolist() == pytest.approx((np.eye(3) + 0.1 * continuous_model(0.3, -2.0).A).tolist(), abs=1e-15)
+    assert np.allclose(a[0], np.eye(3) + 0.1 * continuous_model(0.3, -2.0).A, rtol=0, atol=1e-15)
     assert a[1][0, 1] == pytest.approx(0.1) and b[0].tolist() == [[0.1, 0.0], [0.0, 0.0], [0.0, 0.1]]
