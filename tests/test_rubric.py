@@ -20,61 +20,25 @@ ROOT = Path(__file__).resolve().parents[1]
 SOLUTION = (ROOT / "exercises" / "range_lag" / "teacher" / "solution.toml").read_text(encoding="utf-8")
 FIGURE8 = (ROOT / "scenarios" / "figure8.toml").as_posix()
 
-RUBRIC = """
-[[rubric]]            # 0
-check = "validates"
-points = 1
-[[rubric]]            # 1
-check = "no_coverage_holes"
-points = 2
-[[rubric]]            # 2
-check = "coupled"
-command = "v"
-points = 4
-[[rubric]]            # 3: on every scenario
-check = "metric"
-metric = "mean_error"
-max = 0.05
-points = 8
-[[rubric]]            # 4: on a only
-check = "metric"
-metric = "mean_error"
-max = 0.05
-scenarios = ["a"]
-points = 16
-[[rubric]]            # 5: at most 2.01 x kanayama's mean error on a
-check = "beats"
-controller = "kanayama"
-metric = "mean_error"
-factor = 2.01
-scenarios = ["a"]
-points = 32
-[[rubric]]            # 6: at most 1.99 x kanayama's mean error on a
-check = "beats"
-controller = "kanayama"
-metric = "mean_error"
-factor = 1.99
-scenarios = ["a"]
-points = 64
-[[rubric]]            # 7: against a controller with no baseline run
-check = "beats"
-controller = "samson"
-metric = "mean_error"
-factor = 100.0
-scenarios = ["a"]
-points = 128
-[[rubric]]            # 8
-check = "corridor"
-half_width = 0.1
-scenarios = ["b"]
-points = 256
-[[rubric]]            # 9: a lower bound
-check = "metric"
-metric = "mean_error"
-min = 0.05
-scenarios = ["b"]
-points = 512
-"""
+def _item(i: int, check: str, points: int, note: str = "", **keys: object) -> str:
+    lines = [f"[[rubric]]            # {i}{': ' + note if note else ''}", f'check = "{check}"']
+    lines += [f"{k} = {v!r}".replace("'", '"') for k, v in keys.items()] + [f"points = {points}"]
+    return "\n".join(lines) + "\n"
+
+
+RUBRIC = "".join([
+    _item(0, "validates", 1),
+    _item(1, "no_coverage_holes", 2),
+    _item(2, "coupled", 4, command="v"),
+    _item(3, "metric", 8, "on every scenario", metric="mean_error", max=0.05),
+    _item(4, "metric", 16, "on a only", metric="mean_error", max=0.05, scenarios=["a"]),
+    _item(5, "beats", 32, "at most 2.01 × kanayama's", controller="kanayama", metric="mean_error", factor=2.01, scenarios=["a"]),
+    _item(6, "beats", 64, "at most 1.99 × kanayama's", controller="kanayama", metric="mean_error", factor=1.99, scenarios=["a"]),
+    _item(7, "beats", 128, "no samson baseline run is ever given", controller="samson", metric="mean_error",
+          factor=100.0, scenarios=["a"]),
+    _item(8, "corridor", 256, half_width=0.1, scenarios=["b"]),
+    _item(9, "metric", 512, "a lower bound", metric="mean_error", min=0.05, scenarios=["b"]),
+])
 
 COUPLED_RULE = '\n[[rules]]\nif = { range_error = "Z", heading_error = "Z" }\nthen = { v = "VVS" }\n'
 HOLE = ('terms.VBF = { shape = "trapmf", params = [0.05, 0.1, 1.0, 1.0] }',

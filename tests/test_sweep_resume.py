@@ -8,28 +8,15 @@ import os
 import pandas as pd
 import pytest
 
-from tests.conftest import ROOT
+from tests.test_sweep import SMALL
 from workbench.sweep.engine import run_sweep
 
-N_STEPS = 31        # duration 3 s at Ts = 0.1 s: t = 0, 0.1, …, 3.0
-SPEC = f"""
-scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
-controllers = ["kanayama", "samson"]
-seed = 3
-samples = 3
-[set]
-"scenario.simulation.duration" = 3.0
-[[axes]]
-location = "start.distance"
-random = "uniform"
-low = 0.2
-high = 1.0
-"""
+N_STEPS = 31        # SMALL runs 3 s at Ts = 0.1 s: t = 0, 0.1, …, 3.0 (6 runs: kanayama 2 kx × 2 starts, samson 2)
 
 
 def _spec(tmp_path):
     path = tmp_path / "resume.toml"
-    path.write_text(SPEC, encoding="utf-8")
+    path.write_text(SMALL, encoding="utf-8")
     return path
 
 
