@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from workbench.tracking import tracking_error, wrap, wrap_array
+from workbench.tracking import tracking_error, tracking_errors, wrap, wrap_array
 
 PI = math.pi
 
@@ -58,3 +58,13 @@ def test_wrap_array_computes_in_double_precision_whatever_it_is_given():
 def test_range_error_is_the_euclidean_distance():
     e = tracking_error(0.3, -0.2, 1.234, 1.1, 0.8, 0.0)
     assert e.range_error == pytest.approx(math.hypot(0.8, 1.0))
+
+
+def test_array_errors_equal_the_scalar_ones_in_double_precision():
+    """tracking_errors() on arrays (float32 ones too: computed in float64) is tracking_error() per pose."""
+    rng = np.random.default_rng(2)
+    poses = rng.uniform(-3, 3, (6, 50)).astype(np.float32)
+    got = tracking_errors(*poses)
+    for i in range(50):
+        one = tracking_error(*(float(p[i]) for p in poses))
+        assert [got[k][i] for k in one._fields] == pytest.approx(list(one), abs=1e-14)

@@ -76,8 +76,9 @@ def tracking_errors(x: np.ndarray, y: np.ndarray, theta: np.ndarray, x_ref: np.n
     >>> [e[k].round(12).tolist() for k in ("e1", "e2", "e3", "range_error", "heading_error")]
     [[1.0, -1.0], [0.0, 0.0], [0.0, -1.570796326795], [1.0, 1.0], [0.0, 3.14159265359]]
     """
-    dx, dy = np.asarray(x_ref, float) - x, np.asarray(y_ref, float) - y
+    x, y, theta, x_ref, y_ref, theta_ref = np.asarray((x, y, theta, x_ref, y_ref, theta_ref), dtype=float)
+    dx, dy = x_ref - x, y_ref - y
     c, s = np.cos(theta), np.sin(theta)
     e1, e2 = c * dx + s * dy, -s * dx + c * dy
-    return {"e1": e1, "e2": e2, "e3": wrap_array(np.asarray(theta_ref, float) - theta),
+    return {"e1": e1, "e2": e2, "e3": wrap_array(theta_ref - theta),
             "range_error": np.hypot(e1, e2), "heading_error": np.arctan2(e2, e1)}
