@@ -72,3 +72,14 @@ def test_wheel_speeds_can_be_passed_apart_from_the_columns():
     c = _cols()
     got = compute(c, ts=0.1, wheel_speeds_mps=(np.full(6, 0.5), np.zeros(6)))["control_effort"]
     assert got == pytest.approx(6 * 0.25 * 0.1)
+
+
+def test_single_precision_columns_are_measured_in_double_precision():
+    """float32 columns (a CSV read with a narrow dtype) give the metrics of their float64 values."""
+    c64 = {k: (v.astype(float) if v.dtype != bool else v) for k, v in _cols().items()}
+    c64["range_error"] = np.linspace(0.01, 1.0, 6) / 3.0
+    c32 = {k: (v.astype(np.float32) if v.dtype != bool else v) for k, v in c64.items()}
+    exact = compute({k: (v.astype(float) if v.dtype != bool else v) for k, v in c32.items()}, ts=0.1)
+    got = compute(c32, ts=0.1)
+    for name, value in exact.items():
+        assert got[name] == pytest.approx(value, rel=1e-15, abs=0, nan_ok=True), name

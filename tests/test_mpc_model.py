@@ -67,3 +67,30 @@ def test_python_control_matrices_default_to_euler() -> None:
     a, b = python_control_matrices(np.array([0.3, 0.0]), np.array([-2.0, 1.0]), 0.1)
     assert np.allclose(a[0], np.eye(3) + 0.1 * continuous_model(0.3, -2.0).A, rtol=0, atol=1e-15)
     assert a[1][0, 1] == pytest.approx(0.1) and b[0].tolist() == [[0.1, 0.0], [0.0, 0.0], [0.0, 0.1]]
+
+
+def _x_minus_sin_over_x2_exact(x: float) -> float:
+    """(x − sin x)/x² = Σ_k (−1)^k x^(2k+1)/(2k+3)! in exact rational arithmetic (30 terms)."""
+    from fractions import Fraction
+    from math import factorial
+
+    q = Fraction(x)
+    return float(sum(Fraction((-1) ** k, factorial(2 * k + 3)) * q ** (2 * k + 1) for k in range(30)))
+
+
+@pytest.mark.parametrize("x", [1e-8, -3e-4, 0.02, -0.05, 0.0999, 0.09999999])
+def test_zoh_series_term_is_exact_to_rounding(x: float) -> None:
+    """Below |ωTs| = 0.1 the ZOH model uses a series for (x − sin x)/x²: it must be as good as double
+    precision allows (the next, dropped term is < 1e-19 relative there): 4 ulps."""
+    from workbench.mpc.discrete import _x_minus_sin_over_x2
+
+    exact = _x_minus_sin_over_x2_exact(x)
+    assert float(_x_minus_sin_over_x2(np.array([x]))[0]) == pytest.approx(exact, rel=4.5e-16, abs=0)
+
+
+def test_discretise_takes_scalars_and_lists() -> None:
+    """One operating point as plain numbers, or lists, gives arrays of one or more (3, 3), (3, 2) models."""
+    a, b = discretise(0.3, -2.0, 0.1, "zoh")
+    assert a.shape == (1, 3, 3) and b.shape == (1, 3, 2)
+    a2, b2 = discretise([0.3, 0.3], [-2.0, -2.0], 0.1, "zoh")
+    assert a2.shape == (2, 3, 3) and np.array_equal(a2[1], a[0]) and np.array_equal(b2[0], b[0])
