@@ -135,3 +135,34 @@ def test_slip_shortens_every_step_by_at_most_slip():
     assert chord.max() <= 0.02 + 1e-15 and chord.min() >= 0.016 * 0.9998
     assert abs(chord.mean() - 0.018) < 3e-4
     assert np.abs(np.diff(c["theta"])).max() <= 0.052 + 1e-12
+
+
+class _Recorder(_Constant):
+    """The constant command, remembering the pose it was shown at each step."""
+
+    def __init__(self):
+        self.seen = []
+
+    def step(self, t, state, reference):
+        self.seen.append((state.x, state.y, state.theta))
+        return 0.2, 0.0
+
+
+def test_the_controller_sees_the_noisy_pose_and_the_record_keeps_the_true_one():
+    """σ = (0.01 m, 0.02 m, 0.05 rad): seen − recorded is the noise. Over 301 samples its sample std
+    lies within ±25 % of σ (the std's relative σ is 1/√(2·300) ≈ 4 %: about 6σ) and its mean within
+    4σ/√301 of 0."""
+    ctl = _Recorder()
+    loaded = load_scenario(ROOT / "scenarios" / "paper.toml")
+    data = {**loaded.scenario.model_dump(), "disturbance": {"pose_noise": [0.01, 0.02, 0.05], "seed": 7}}
+    c = simulate(LoadedScenario(validate(Scenario, data, "test"), loaded.path, loaded.sha256), ctl).columns
+    noise = np.array(ctl.seen) - np.column_stack([c["x"], c["y"], c["theta"]])
+    for j, sigma in enumerate((0.01, 0.02, 0.05)):
+        assert abs(noise[:, j].std() / sigma - 1.0) < 0.25
+        assert abs(noise[:, j].mean()) < 4 * sigma / np.sqrt(len(noise))
+
+
+def test_a_delayed_command_is_applied_k_samples_late():
+    """delay = 3 with the limits off: the applied command is (0, 0) for 3 samples, then the commanded one."""
+    c = _open_loop({"delay": 3}).columns
+    assert (c["v"][:3] == 0).all() and (c["v"][3:] == c["v_cmd"][:-3]).all() and (c["v_cmd"] == 0.2).all()

@@ -110,6 +110,9 @@ def test_result_names_its_run_and_records_diagnostics_with_nan_where_none_was_re
     even = r.diagnostics["even"]
     assert even.dtype == np.float64 and even[0::2].tolist() == [float(k) for k in range(0, 31, 2)]
     assert np.isnan(even[1::2]).all() and np.isnan(r.diagnostics["never"]).all()
+    fine = simulate(load_scenario(write_scenario(tmp_path, MINIMAL.replace("ts = 0.1", "ts = 0.05"), "fine.toml")),
+                    _Scripted(v=0.1))
+    assert (fine.ts, fine.n) == (0.05, 61)
 
 
 def test_with_both_limits_off_the_command_is_applied_as_given(tmp_path):
