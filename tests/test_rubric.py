@@ -165,3 +165,37 @@ def test_corridor_and_lower_bounds_at_their_edges(tmp_path, exercise):
     assert score(exercise, sub, {"a": run(0.04), "b": run(0.06, offset=0.1001)}, BASELINE)[8].earned == 0
     assert score(exercise, sub, {"a": run(0.04), "b": run(0.0501)}, BASELINE)[9].earned == 512
     assert score(exercise, sub, {"a": run(0.04), "b": run(0.0499)}, BASELINE)[9].earned == 0
+
+
+def test_the_lines_a_student_reads(tmp_path, exercise):
+    """Every item's text and each line's measured value and requirement, word for word."""
+    coupled = submission(tmp_path, exercise, SOLUTION + COUPLED_RULE)
+    items = score(exercise, coupled, RUNS, BASELINE)
+    assert [i.text for i in items[:4]] == [
+        "The file validates and meets the exercise's constraints",
+        "No coverage holes: every input value inside the universes fires a rule of every output",
+        "A rule for v reads two inputs at once (a coupled rule)", "Mean position error"]
+    assert items[5].text == "Mean position error at most 2.01 × that of the kanayama controller"
+    assert items[8].text == "The robot stays within 0.1 m of the reference path"
+    line = items[2].lines[0]
+    assert (line.scenario, line.passed, line.required) == ("", True, "at least 1")
+    assert line.measured == f"1 coupled rule(s): {coupled.rulebase.label(len(coupled.rulebase.rules) - 1)}"
+    assert [(ln.scenario, ln.measured, ln.required) for ln in items[3].lines] == [
+        ("a", "0.04 m", "≤ 0.05 m"), ("b", "0.06 m", "≤ 0.05 m")]
+    assert (items[8].lines[0].measured, items[8].lines[0].required) == ("0.05 m", "≤ 0.1 m")
+    assert items[9].lines[0].required == "≥ 0.05 m"
+    holes = score(exercise, submission(tmp_path, exercise, SOLUTION.replace(*HOLE), "h.toml"), RUNS, BASELINE)[1]
+    assert all((ln.scenario, ln.passed, ln.required) == ("", False, "no hole") for ln in holes.lines)
+
+
+def test_measures_use_the_runs_sample_time(tmp_path, exercise):
+    """A metric in m·s (iae = Σ e·Ts) is measured with the run's own Ts: 50 × 0.04 m × 0.1 s = 0.2 m·s."""
+    from workbench.grading.rubric import score_item
+    from workbench.exercise import MetricItem
+
+    sub = submission(tmp_path, exercise, SOLUTION)
+    item = MetricItem(check="metric", metric="iae", max=0.25, points=1, scenarios=["a"], after=0.0)
+    (line,) = score_item(item, exercise, sub, RUNS, BASELINE).lines
+    assert line.value == pytest.approx(0.2) and line.measured == "0.2 m·s" and line.passed
+    slow = {"a": {**RUNS["a"], "ts": 0.2}}
+    assert score_item(item, exercise, sub, slow, BASELINE).lines[0].value == pytest.approx(0.4)
