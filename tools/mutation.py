@@ -12,7 +12,8 @@ revision), writes a ``[tool.mutmut]`` table that mutates that one file and runs 
 and runs ``mutmut run`` there; mutmut forks one child per mutant and runs only the tests of the
 selection that call the mutated function, fastest first, stopping at the first failure. The
 score is killed / total, where "killed" includes timeouts and mutants no test covers count as
-survivors. Every surviving mutant is printed as a diff; ``docs/testing.md`` lists the accepted
+survivors. Every surviving mutant is printed as a diff (by name only with ``--quiet``);
+``docs/testing.md`` lists the accepted
 (equivalent) survivors with the reason each cannot be killed.
 
 The summary of a run is written to ``.mutation/<tag>/summary.json``. Not part of CI's default
@@ -143,10 +144,10 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
     entry = {"module": module, "source": spec["source"], "tests": tests, "total": total, "killed": len(killed),
              "survived": survived, "other": {n: status[n] for n in other}, "score": score, "wall_s": round(wall, 1),
              "diffs": {}}
-    for name in survived + other:
-        diff = mutmut(work, "show", name).stdout
-        entry["diffs"][name] = diff
-        if show:
+    if show:   # one `mutmut show` per survivor: seconds each, so --quiet skips them
+        for name in survived + other:
+            diff = mutmut(work, "show", name).stdout
+            entry["diffs"][name] = diff
             print(f"   [{status[name]}] {diff}", flush=True)
     return entry
 
@@ -158,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rev", help="measure the code and tests of this git revision instead of the work tree")
     parser.add_argument("-j", "--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="list the modules and their focused tests")
-    parser.add_argument("--quiet", action="store_true", help="do not print the diffs of surviving mutants")
+    parser.add_argument("--quiet", action="store_true", help="list surviving mutants by name only (no diffs; "
+                                                             "see them with `python -m mutmut show NAME` in the module's folder)")
     args = parser.parse_args(argv)
     cfg = load_config(ROOT / "pyproject.toml")
     modules: dict[str, dict] = cfg["modules"]
