@@ -199,3 +199,37 @@ def test_measures_use_the_runs_sample_time(tmp_path, exercise):
     assert line.value == pytest.approx(0.2) and line.measured == "0.2 m·s" and line.passed
     slow = {"a": {**RUNS["a"], "ts": 0.2}}
     assert score_item(item, exercise, sub, slow, BASELINE).lines[0].value == pytest.approx(0.4)
+
+
+def test_beats_at_exactly_its_limit_passes_and_names_a_plain_comparison(tmp_path, exercise):
+    """0.04 m against kanayama's 0.02 m × 2: equal to the limit, which is allowed (≤); with factor 1 the
+    requirement names the controller alone."""
+    from workbench.exercise import Beats
+    from workbench.grading.rubric import score_item
+
+    sub = submission(tmp_path, exercise, SOLUTION)
+    twice = Beats(check="beats", controller="kanayama", metric="mean_error", factor=2.0, points=1, scenarios=["a"])
+    (line,) = score_item(twice, exercise, sub, {"a": run(0.04)}, {("kanayama", "a"): run(0.02)}).lines
+    assert line.passed and line.required == "≤ 0.04 m (kanayama × 2)"
+    once = Beats(check="beats", controller="kanayama", metric="mean_error", points=1, scenarios=["a"])
+    (line,) = score_item(once, exercise, sub, {"a": run(0.04)}, {("kanayama", "a"): run(0.04)}).lines
+    assert line.passed and line.required == "≤ 0.04 m (kanayama)"
+
+
+def test_hidden_lines_keep_the_numbers_for_the_teacher_only(tmp_path):
+    """A hidden scenario's line shows the student only its alias and verdict; the teacher's fields
+    (real name, value, requirement) are kept. A visible line carries all of them."""
+    folder = tmp_path / "ex"
+    folder.mkdir()
+    (folder / "starter.toml").write_text(SOLUTION, encoding="utf-8")
+    (folder / "exercise.toml").write_text(
+        '[exercise]\nname = "hid"\ntitle = "Hidden"\nsolution = "starter.toml"\n'
+        f'[[scenarios]]\nname = "a"\nfile = "{FIGURE8}"\n[[scenarios]]\nname = "b"\nfile = "{FIGURE8}"\nhidden = true\n'
+        + _item(0, "metric", 1, metric="mean_error", max=0.05), encoding="utf-8")
+    ex = load_exercise(folder)
+    (item,) = score(ex, submission(tmp_path, ex, SOLUTION), RUNS, BASELINE)
+    visible, hidden = item.lines
+    assert (visible.scenario, visible.name, visible.measured, visible.required, visible.threshold) == (
+        "a", "a", "0.04 m", "≤ 0.05 m", "≤ 0.05 m") and visible.value == pytest.approx(0.04)
+    assert (hidden.scenario, hidden.measured, hidden.required) == ("hidden scenario 1", "", "")
+    assert (hidden.name, hidden.threshold, hidden.passed) == ("b", "≤ 0.05 m", False) and hidden.value == pytest.approx(0.06)
