@@ -95,6 +95,7 @@ def prepare(module: str, spec: dict, cfg: dict, rev: str | None, work: Path) -> 
         f"also_copy = {toml_list([c for c in cfg.get('also_copy', []) if (work / c).exists()])}",
         f"timeout_multiplier = {float(cfg.get('timeout_multiplier', 15.0))}",
         "use_git_change_detection = false",
+        *(f"{k} = {json.dumps(v)}" for k, v in spec.get("mutmut", {}).items()),   # per-module mutmut settings
     ]) + "\n"
     pyproject.write_text(text, encoding="utf-8")
     return tests
