@@ -75,3 +75,23 @@ def test_a_real_interruption_inside_the_append(tmp_path, monkeypatch):
     again = run_sweep(spec, out, workers=1)
     assert again.ok + again.skipped == 6 and again.ok >= len(orphans)
     assert_one_block_per_run(out)
+
+
+def test_sweep_json_records_what_made_the_folder(tmp_path):
+    """sweep.json names the spec (path, SHA-256), its plan (key, tasks, controllers, axes, samples,
+    seed), the format, the command and the runs.csv columns, which are runs.csv's header."""
+    import hashlib
+    import json
+
+    spec, out = _spec(tmp_path), tmp_path / "out"
+    run_sweep(spec, out, workers=1, limit=1, command="workbench sweep small.toml")
+    m = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
+    assert m["spec"] == str(spec) and m["spec_sha256"] == hashlib.sha256(spec.read_bytes()).hexdigest()
+    assert (m["format"], m["tasks"], m["seed"], m["samples"], m["command"]) == (
+        "csv", 6, 3, 2, "workbench sweep small.toml")
+    assert m["controllers"] == ["kanayama", "samson"] and len(m["spec_key"]) >= 16
+    assert [a["location"] for a in m["axes"]] == ["controllers.kanayama.kx", "start.distance"]
+    assert [a["random"] for a in m["axes"]][1] == "uniform"
+    header = (out / "runs.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
+    assert m["columns"] == header and header[:5] == ["run_id", "controller", "scenario", "status", "error"]
+    assert {"numpy", "dask"} <= set(m["versions"]) and "python_implementation" in m["platform"]
