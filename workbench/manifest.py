@@ -27,9 +27,9 @@ def _library_versions() -> dict[str, str]:
             out[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
             out[name] = "missing"
-    import workbench
+    from workbench._version import __version__
 
-    out["workbench"] = workbench.__version__
+    out["workbench"] = __version__
     out["workbench_code"] = code_fingerprint()
     return out
 
@@ -40,10 +40,8 @@ def code_fingerprint() -> str:
     import hashlib
     from pathlib import Path
 
-    import workbench
-
     digest = hashlib.sha256()
-    root = Path(workbench.__file__).resolve().parent
+    root = Path(__file__).resolve().parent   # the package folder
     for path in sorted(root.rglob("*.py")):
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())

@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from workbench.cli import cli
+from workbench.cli.group import cli
 
 ENGINES = ["fast", "exact", "skfuzzy"]
 

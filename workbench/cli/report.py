@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from workbench.cli import cli
+from workbench.cli.group import cli
 
 DEFAULT_SPEC = Path("reports") / "paper.toml"
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from workbench.cli import cli
+from workbench.cli.group import cli
 from workbench.cli.options import controller_options, gather_options, names_command
 
 DEFAULT_CONTROLLER = "kanayama"

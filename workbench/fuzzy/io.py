@@ -20,7 +20,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from workbench import files
+import workbench.files as files
 from workbench.errors import InputError, Problem
 from workbench.fuzzy.definition import RuleBase, from_any_form, to_data
 from workbench.fuzzy.legacy import LegacyFormWarning, convert, is_legacy, note

@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 from typing import Any, Callable
 
-import workbench
+from workbench._version import __version__
 from workbench.files import sha256_text
 from workbench.folders import clean_stale
 from workbench.folders import staging as _staging
@@ -98,7 +98,7 @@ class Artifacts:
     @staticmethod
     def key(*parts: Any) -> str:
         """Key of an artifact from what determines it (plus the workbench version)."""
-        return sha256_text(json.dumps([workbench.__version__, *parts], sort_keys=True, default=str))[:20]
+        return sha256_text(json.dumps([__version__, *parts], sort_keys=True, default=str))[:20]
 
     def _copy(self, old: dict[str, Any]) -> bool:
         """Copy the previous report's files of one artifact if every one of them is verified."""
