@@ -176,7 +176,7 @@ def test_fis_submission_graded_like_toml(tmp_path):
 def test_same_file_name_twice_gets_two_ids_and_folders():
     found, _ = collect([STARTER, STARTER])
     assert [sid for sid, _ in found] == ["starter.toml", "starter.toml (2)"]
-    assert slug("starter.toml (2)") == "starter.toml_2"
+    assert slug("starter.toml (2)").startswith("starter.toml_2+")   # the one slug of workbench.files: marked, never equal to another
 
 
 def test_failing_run_scores_its_items_zero_and_the_batch_goes_on(tmp_path):
@@ -206,5 +206,6 @@ def test_ids_with_the_same_folder_name_get_distinct_folders(tmp_path):
     (tmp_path / "a b.toml").write_text("")
     (tmp_path / "a_b.toml").write_text("")
     result = grade_class(EXERCISE, [tmp_path], tmp_path / "out", workers=1)
-    assert sorted(p.name for p in (tmp_path / "out" / "submissions").iterdir()) == ["a_b.toml", "a_b.toml_2"]
+    folders = sorted(p.name for p in (tmp_path / "out" / "submissions").iterdir())
+    assert len(folders) == 2 and folders[0] == "a_b.toml" and folders[1].startswith("a_b.toml+")   # files.slug marks "a b"
     assert len(result.graded) == 2

@@ -490,7 +490,7 @@ def test_a_fifo_named_as_a_submission_is_refused_without_blocking(tmp_path, cli)
     (tmp_path / "subs" / "a.toml").write_text((HEADING / "starter.toml").read_text(encoding="utf-8"), encoding="utf-8")
     r = cli("grade", str(HEADING), str(tmp_path / "subs"), "--workers", "1", "--no-figures", "--out", str(tmp_path / "out"))
     assert r.returncode == 0, r.stderr
-    assert "fifo.toml  (not_regular: is not a regular file" in r.stdout
+    assert "fifo.toml  (not_regular: is a named pipe (FIFO), not a regular file" in r.stdout
 
 
 def test_feedback_of_an_earlier_class_is_removed_and_foreign_files_are_left_with_a_note(tmp_path):

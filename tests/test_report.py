@@ -117,7 +117,7 @@ def test_rerun_reuses_unchanged_runs_and_recomputes_changed_ones(spec, tmp_path)
 @pytest.mark.parametrize("edit, message", [
     (lambda s: s.replace('"line.toml"]', '"nope.toml"]'), r"report\.scenarios\[1\]: scenario file not found: nope\.toml"),
     (lambda s: s.replace('type = "samson"', 'type = "samsun"'), r"controllers\[1\]\.type: unknown controller 'samsun' \(did you mean 'samson'\?\)"),
-    (lambda s: s.replace('figures = [', 'metrics = ["total_eror"]\nfigures = ['), r"report: metrics\[0\]: unknown metric 'total_eror' \(did you mean 'total_error'\?\)"),
+    (lambda s: s.replace('figures = [', 'metrics = ["total_eror"]\nfigures = ['), r"report\.metrics\[0\]: unknown metric 'total_eror' \(did you mean 'total_error'\?\)"),
     (lambda s: s.replace('type = "samson"', 'type = "fuzzy"\nrulebase = "missing.toml"'), r"controllers\[1\]\.rulebase: file not found: missing\.toml"),
     (lambda s: "", r"report: required key is missing"),
     (lambda s: s.replace("table4 = { kanayama", "table4 = { kanayma"), r"paper\.table4\.kanayma: unknown controller label 'kanayma' \(did you mean 'kanayama'\?\)"),

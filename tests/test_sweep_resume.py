@@ -60,9 +60,10 @@ def test_a_real_interruption_inside_the_append(tmp_path, monkeypatch):
 
     def killed(fd):
         real(fd)
-        seen.append(fd)
-        if len(seen) == 1 and os.path.basename(os.readlink(f"/proc/self/fd/{fd}")) == "steps.csv":
-            raise KeyboardInterrupt("killed between the steps and the runs.csv row")
+        if os.path.basename(os.readlink(f"/proc/self/fd/{fd}")) == "steps.csv":   # not the folder lock's fsync
+            seen.append(fd)
+            if len(seen) == 1:
+                raise KeyboardInterrupt("killed between the steps and the runs.csv row")
 
     monkeypatch.setattr(os, "fsync", killed)
     with pytest.raises(KeyboardInterrupt):
@@ -87,8 +88,10 @@ def test_sweep_json_records_what_made_the_folder(tmp_path):
     run_sweep(spec, out, workers=1, limit=1, command="workbench sweep small.toml")
     m = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
     assert m["spec"] == str(spec) and m["spec_sha256"] == hashlib.sha256(spec.read_bytes()).hexdigest()
+    # --limit 1 stops before every task was made, so tasks is the plan's upper bound: 2 kx × 2 samples
+    # × 2 controllers = 8 (samson ignores kx: a full run makes 6 distinct runs and records 6)
     assert (m["format"], m["tasks"], m["seed"], m["samples"], m["command"]) == (
-        "csv", 6, 3, 2, "workbench sweep small.toml")
+        "csv", 8, 3, 2, "workbench sweep small.toml")
     assert m["controllers"] == ["kanayama", "samson"] and len(m["spec_key"]) >= 16
     assert [a["location"] for a in m["axes"]] == ["controllers.kanayama.kx", "start.distance"]
     assert [a["random"] for a in m["axes"]][1] == "uniform"

@@ -1,58 +1,109 @@
 """``workbench check``: validate any user file by its kind, reporting every problem at once.
 
-Kinds are recognised by their top-level keys (or extension, for MATLAB ``.fis``); each kind names
-the function that checks it. A checker raises :class:`~workbench.errors.InputError` for errors
-and returns a list of warnings.
+How the kind of a file is told (the first rule that decides wins; ``docs/limits.md`` and
+``workbench check --help`` say the same):
+
+1. a ``.fis`` file is a rule base (MATLAB's format);
+2. a top-level ``kind = "..."`` line names it: ``scenario``, ``rulebase``, ``mpc``, ``report``,
+   ``sweep`` or ``exercise`` (every loader accepts this key, and refuses a file of another kind);
+3. otherwise its top-level keys, when they fit exactly one kind (:data:`KINDS`): a scenario has
+   ``[trajectory]``; a rule base ``[inputs]``, ``[outputs]`` or ``[[rules]]``; MPC settings
+   ``[mpc]``; a report spec ``[report]`` with ``report.scenarios`` or ``[[controllers]]``
+   tables; a sweep spec a top-level ``scenario`` file, ``[[axes]]`` or ``controllers`` as a list
+   of names; an exercise ``[exercise]``;
+4. otherwise (no kind fits, or several) the file's name and folder: ``exercise.toml`` is an
+   exercise, and a file directly in ``scenarios/``, ``rulebases/``, ``settings/``, ``reports/``
+   or ``sweeps/`` is of that folder's kind;
+5. otherwise the file gets one line saying how to tell it: add ``kind = "..."``.
+
+A checker raises :class:`~workbench.errors.InputError` for errors and returns a list of warnings.
 """
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
-from workbench.errors import InputError, Problem
+from workbench.errors import InputError, Problem, shorten, unknown_name
 from workbench.files import read_toml
 
-#: kind → (top-level keys that identify it, "module:function" that checks it).
-KINDS: dict[str, tuple[tuple[str, ...], str]] = {
-    "scenario": (("trajectory",), "workbench.check:check_scenario"),
-    "rulebase": (("inputs", "outputs", "rules"), "workbench.controllers.binding:check_file"),
-    "mpc": (("horizon", "mpc"), "workbench.mpc.settings:check_file"),
-    "report": (("report",), "workbench.report.spec:check_file"),
-    "sweep": (("sweep",), "workbench.sweep.spec:check_file"),
-    "exercise": (("exercise",), "workbench.exercise:check_file"),
+
+def _names(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, str) for v in value)
+
+
+def _tables(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One kind of user file: how it is called, what marks it, where it lives, what checks it."""
+
+    what: str
+    looks: Callable[[dict[str, Any]], bool]
+    folder: str
+    checker: str      # "module:function"
+
+
+#: kind → how it is recognised and checked (see the module docstring).
+KINDS: dict[str, Kind] = {
+    "scenario": Kind("a scenario ([trajectory])", lambda d: "trajectory" in d, "scenarios",
+                     "workbench.check:check_scenario"),
+    "rulebase": Kind("a rule base ([inputs], [outputs], [[rules]])", lambda d: any(k in d for k in ("inputs", "outputs", "rules")),
+                     "rulebases", "workbench.controllers.binding:check_file"),
+    "mpc": Kind("MPC settings ([mpc])", lambda d: "mpc" in d or "horizon" in d, "settings", "workbench.mpc.settings:check_file"),
+    "report": Kind("a report spec ([report] with scenarios, [[controllers]])",
+                   lambda d: isinstance(d.get("report"), dict) and ("scenarios" in d["report"] or _tables(d.get("controllers"))),
+                   "reports", "workbench.report.spec:check_file"),
+    "sweep": Kind("a sweep spec (scenario = ..., [[axes]], controllers = [...])",
+                  lambda d: isinstance(d.get("scenario"), str) or "axes" in d or _names(d.get("controllers")),
+                  "sweeps", "workbench.sweep.plan:check_file"),
+    "exercise": Kind("an exercise ([exercise])", lambda d: "exercise" in d, "exercises", "workbench.exercise:check_file"),
 }
 
 
 def check_scenario(path: Path) -> list[Problem]:
-    """Check a scenario file (see :mod:`workbench.scenario`)."""
+    """Check a scenario file (see :mod:`workbench.scenario`); returns its warnings."""
     from workbench.scenario import load_scenario
 
-    load_scenario(path)
-    return []
+    return load_scenario(path).warnings
+
+
+def _how(path: Path, why: str) -> InputError:
+    return InputError(Problem(str(path), "", f"cannot tell what kind of file this is ({why}): add a top-level line "
+                                             f"kind = \"...\" naming one of {', '.join(KINDS)}"))
 
 
 def kind_of(path: Path) -> str:
-    """The kind of a user file, from its extension or its top-level keys."""
+    """The kind of a user file by the rules of the module docstring."""
     if path.suffix.lower() == ".fis":
         return "rulebase"
     data = read_toml(path)
-    for kind, (keys, _) in KINDS.items():
-        if any(k in data for k in keys):
-            return kind
-    raise InputError(Problem(str(path), "", "cannot tell what this file is: expected a scenario ([trajectory]), "
-                                            "a rule base ([inputs], [outputs], [[rules]]) or an MPC settings file"))
+    named = data.get("kind")
+    if isinstance(named, str):
+        if named not in KINDS:
+            raise InputError(Problem(str(path), "kind", unknown_name("file kind", named, KINDS)))
+        return named
+    fits = [k for k, kind in KINDS.items() if kind.looks(data)]
+    if len(fits) == 1:
+        return fits[0]
+    by_place = "exercise" if path.name == "exercise.toml" else \
+        next((k for k, kind in KINDS.items() if kind.folder == path.resolve().parent.name and k != "exercise"), None)
+    if by_place is not None and (not fits or by_place in fits):
+        return by_place
+    if fits:
+        raise _how(path, "it could be " + " or ".join(KINDS[k].what for k in fits))
+    keys = ", ".join(shorten(str(k), 30) for k in list(data)[:6]) or "none"
+    raise _how(path, f"its top-level keys ({keys}) fit no kind: expected " + ", ".join(KINDS[k].what for k in KINDS))
 
 
 def checker(kind: str) -> Callable[[Path], list[Problem]]:
     """The check function for ``kind``."""
-    module, func = KINDS[kind][1].split(":")
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError:
-        raise InputError(Problem("workbench", "", f"checking {kind} files is not available in this version")) from None
-    return getattr(mod, func)  # type: ignore[no-any-return]
+    module, func = KINDS[kind].checker.split(":")
+    return getattr(importlib.import_module(module), func)  # type: ignore[no-any-return]
 
 
 def check_files(paths: list[Path]) -> tuple[list[tuple[Path, str, list[Problem]]], list[Problem]]:

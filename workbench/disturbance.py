@@ -26,13 +26,21 @@ from pydantic import Field
 from workbench.files import Definition
 
 
-class Disturbance(Definition):
-    """Disturbance settings of a scenario (all off by default)."""
+#: Largest σ of the pose noise [m or rad].
+MAX_NOISE = 100.0
+#: Range of a wheel-speed gain [-]: from a wheel turning at 1 % of its command to ten times it.
+GAIN_RANGE = (0.01, 10.0)
 
-    pose_noise: Annotated[list[float], Field(min_length=3, max_length=3)] = Field(
-        [0.0, 0.0, 0.0], description="σ of the pose measurement noise on x [m], y [m], θ [rad]")
-    wheel_gain: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(
-        [1.0, 1.0], description="right, left wheel-speed gain [-] (1 = no error)")
+
+class Disturbance(Definition):
+    """Disturbance settings of a scenario (all off by default). Every value is bounded
+    (docs/limits.md): a noise σ is ≥ 0, a gain is positive (a wheel never turns backwards)."""
+
+    pose_noise: Annotated[list[Annotated[float, Field(ge=0, le=MAX_NOISE)]], Field(min_length=3, max_length=3)] = Field(
+        [0.0, 0.0, 0.0], description="σ of the pose measurement noise on x [m], y [m], θ [rad] (0 … 100)")
+    wheel_gain: Annotated[list[Annotated[float, Field(ge=GAIN_RANGE[0], le=GAIN_RANGE[1])]],
+                          Field(min_length=2, max_length=2)] = Field(
+        [1.0, 1.0], description="right, left wheel-speed gain [-] (1 = no error; 0.01 … 10)")
     slip: float = Field(0.0, ge=0, lt=1, description="largest per-sample slip fraction of a wheel's speed [-]")
     delay: int = Field(0, ge=0, le=1000, description="command delay k [samples]")
     seed: int = Field(0, ge=0, description="seed of the noise and slip draws")

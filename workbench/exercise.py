@@ -20,16 +20,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
-from pydantic import Field, field_validator
+from pydantic import AfterValidator, Field
 
 from workbench.errors import InputError, Problem, unknown_name
-from workbench.files import Definition, read_toml, validate
+from workbench.files import Definition, checked, known, one_of, read_toml, validate_parts
 from workbench.fuzzy.definition import SIGNALS, RuleBase, Signal
 from workbench.fuzzy.membership import SHAPES
 
 Command = Literal["v", "omega"]
+#: A membership shape name (each unknown one is its own problem).
+ShapeName = Annotated[str, AfterValidator(one_of("membership shape", SHAPES))]
+#: A signal or command name, as a key of ``constraints.terms``.
+TermsKey = Annotated[str, AfterValidator(one_of("signal or command", (*SIGNALS, "v", "omega")))]
 
 
 class ExerciseInfo(Definition):
@@ -61,34 +65,17 @@ class Constraints(Definition):
     required_commands: list[Command] = Field(default_factory=list, description="commands some output must drive")
     modes: dict[Command, Literal["command", "correction"]] = Field(
         default_factory=dict, description="command → the mode its output must use")
-    terms: dict[str, int] = Field(default_factory=dict, description="signal or command → exact number of terms")
+    terms: dict[TermsKey, int] = Field(default_factory=dict, description="signal or command → exact number of terms")
     max_terms: int = Field(9, ge=1, le=50, description="most terms of any variable")
     max_rules: int = Field(60, ge=1, le=1000, description="most rules")
     max_inputs: int = Field(3, ge=1, le=7, description="most inputs")
-    allowed_shapes: list[str] = Field(default_factory=lambda: sorted(SHAPES), description="membership shapes allowed")
+    allowed_shapes: list[ShapeName] = Field(default_factory=lambda: sorted(SHAPES), description="membership shapes allowed")
     locked_variables: list[str] = Field(default_factory=list,
                                         description="variables whose universe and terms must stay as in the starter")
     locked_rules: bool = Field(False, description="the rules must stay as in the starter")
     max_resolution: int = Field(401, ge=11, le=20001, description="largest inference.resolution")
     max_lookup_refinement: int = Field(32, ge=1, le=64, description="largest inference.lookup_refinement")
     max_bytes: int = Field(262_144, ge=1024, le=16_777_216, description="largest submission file [bytes]")
-
-    @field_validator("allowed_shapes")
-    @classmethod
-    def _known_shapes(cls, v: list[str]) -> list[str]:
-        bad = [s for s in v if s not in SHAPES]
-        if bad:
-            raise ValueError("; ".join(unknown_name("membership shape", s, SHAPES) for s in bad))
-        return v
-
-    @field_validator("terms")
-    @classmethod
-    def _known_keys(cls, v: dict[str, int]) -> dict[str, int]:
-        valid = (*SIGNALS, "v", "omega")
-        bad = [k for k in v if k not in valid]
-        if bad:
-            raise ValueError("; ".join(unknown_name("signal or command", k, valid) for k in bad))
-        return v
 
 
 class _Item(Definition):
@@ -153,10 +140,17 @@ RubricItem = Annotated[Union[Validates, NoCoverageHoles, Coupled, MetricItem, Co
 class Exercise(Definition):
     """A whole ``exercise.toml``."""
 
+    file_kind: ClassVar[str] = "exercise"
+
     exercise: ExerciseInfo
     scenarios: list[ScenarioEntry] = Field(min_length=1)
     constraints: Constraints = Field(default_factory=Constraints)
     rubric: list[RubricItem] = Field(min_length=1)
+
+    @classmethod
+    def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
+        """Scenario names are unique; rubric items name existing scenarios, metrics and controllers."""
+        return _rubric_problems(parts.get("scenarios") or [], parts.get("rubric") or [], source)
 
 
 @dataclass
@@ -198,11 +192,11 @@ def _scenario(entry: ScenarioEntry, folder: Path, where: str, source: str) -> An
     from workbench.scenario import LoadedScenario, load_scenario
 
     path = folder / entry.file
-    if not path.is_file():
-        raise InputError(Problem(source, f"{where}.file", f"scenario file not found: {path}"))
     try:
         loaded = load_scenario(path)
     except InputError as exc:
+        if [(p.source, p.message) for p in exc.problems] == [(str(path), "file not found")]:
+            raise InputError(Problem(source, f"{where}.file", f"scenario file not found: {path}")) from None
         raise InputError([Problem(source, f"{where}.file", f"{entry.file} does not load: {p}") for p in exc.problems]) from None
     sc = loaded.scenario
     if sc.trajectory.name == "csv":
@@ -218,53 +212,64 @@ def _scenario(entry: ScenarioEntry, folder: Path, where: str, source: str) -> An
     return LoadedScenario(sc.model_copy(update=update), path, loaded.sha256)
 
 
-def _rubric_problems(ex: Exercise, source: str) -> list[Problem]:
+def _rubric_problems(scenarios: list[ScenarioEntry | None], rubric: list[Any], source: str) -> list[Problem]:
     from workbench.controllers import available
     from workbench.grading.measures import MEASURES
 
-    names = [s.name for s in ex.scenarios]
+    names = [s.name if known(s, "name") else None for s in scenarios]
     problems = [Problem(source, f"scenarios[{i}].name", f"'{n}' is already used by scenarios[{names.index(n)}]")
-                for i, n in enumerate(names) if names.index(n) != i]
-    for i, item in enumerate(ex.rubric):
+                for i, n in enumerate(names) if n is not None and names.index(n) != i]
+    valid_names = list(dict.fromkeys(n for n in names if n is not None))
+    for i, item in enumerate(rubric):
+        if item is None:
+            continue
         where = f"rubric[{i}]"
-        for j, n in enumerate(getattr(item, "scenarios", [])):
-            if n not in names:
-                problems.append(Problem(source, f"{where}.scenarios[{j}]", unknown_name("scenario", n, names)))
+        for j, n in enumerate(getattr(item, "scenarios", None) or []):
+            if n is not None and n not in valid_names and None not in names:
+                problems.append(Problem(source, f"{where}.scenarios[{j}]", unknown_name("scenario", n, valid_names)))
         metric = getattr(item, "metric", None)
         if metric is not None and metric not in MEASURES:
             problems.append(Problem(source, f"{where}.metric", unknown_name("metric", metric, MEASURES)))
         if isinstance(item, MetricItem) and item.max is None and item.min is None:
             problems.append(Problem(source, where, "needs max or min (or both)"))
-        if isinstance(item, Beats) and item.controller not in available():
-            problems.append(Problem(source, f"{where}.controller", unknown_name("controller", item.controller, available())))
+        controller = getattr(item, "controller", None)
+        if isinstance(item, Beats) and controller is not None and controller not in available():
+            problems.append(Problem(source, f"{where}.controller", unknown_name("controller", controller, available())))
     return problems
 
 
 def load_exercise(path: str | Path) -> LoadedExercise:
-    """Load ``exercise.toml`` (or its folder): definition, scenarios and starter, all checked."""
+    """Load ``exercise.toml`` (or its folder): definition, scenarios and starter, all checked,
+    every problem at once (a scenario or starter is loaded whenever its own entry validated)."""
     from workbench.fuzzy.definition import load as load_rulebase
 
     path = Path(path)
     if path.is_dir():
         path = path / "exercise.toml"
-    if not path.is_file():
+    if not path.exists():
         raise InputError(Problem(str(path), "", "not found: name an exercise.toml or the folder holding it"))
     source = str(path)
-    ex = validate(Exercise, read_toml(path), source)
-    problems = _rubric_problems(ex, source)
-    loaded = LoadedExercise(ex, path.parent, source)
-    for i, entry in enumerate(ex.scenarios):
+    ex, parts, problems = validate_parts(Exercise, read_toml(path, "exercise"), source)
+    problems += checked(Exercise, parts, problems, source)
+    loaded = LoadedExercise(ex, path.parent, source) if ex is not None else None
+    scenarios: dict[str, Any] = {}
+    for i, entry in enumerate(parts.get("scenarios") or []):
+        if not known(entry, "name", "file"):
+            continue
         try:
-            loaded.scenarios[entry.name] = _scenario(entry, path.parent, f"scenarios[{i}]", source)
+            scenarios[entry.name] = _scenario(entry, path.parent, f"scenarios[{i}]", source)
         except InputError as exc:
             problems += exc.problems
-    starter = path.parent / ex.exercise.starter
-    try:
-        loaded.starter = load_rulebase(starter)
-    except InputError as exc:
-        problems += [Problem(source, "exercise.starter", f"the starter does not load: {p}") for p in exc.problems]
-    if problems:
+    info = parts.get("exercise")
+    starter = None
+    if known(info, "starter"):
+        try:
+            starter = load_rulebase(path.parent / info.starter)
+        except InputError as exc:
+            problems += [Problem(source, "exercise.starter", f"the starter does not load: {p}") for p in exc.problems]
+    if problems or loaded is None:
         raise InputError(problems)
+    loaded.scenarios, loaded.starter = scenarios, starter
     return loaded
 
 

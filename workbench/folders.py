@@ -61,18 +61,6 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_drop_held_in_child)
 
 
-def slug(text: str, limit: int = 120, empty: str = "output") -> str:
-    """A safe file or folder name made from ``text``: no separators, no leading dot, no ``..``.
-
-    Examples
-    --------
-    >>> slug("class/alice smith.toml"), slug("../../etc"), slug("/any/absolute/ABSOLUTE"), slug("")
-    ('class__alice_smith.toml', 'etc', 'any__absolute__ABSOLUTE', 'output')
-    """
-    out = re.sub(r"[^A-Za-z0-9._-]+", "_", text.replace("/", "__").replace("\\", "__")).strip("._")
-    return out[:limit].rstrip("._") or empty
-
-
 def host_tag() -> str:
     """Eight hex digits naming this host in folder names (a hash: host names may hold any character)."""
     return hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]

@@ -11,12 +11,14 @@ from dataclasses import dataclass
 
 from pydantic import Field
 
+from workbench.bounds import positive
 from workbench.files import Definition
 
 
 class RobotParams(Definition):
     """Robot geometry and actuator limits.
 
+    Every field is bounded (docs/limits.md), so S_max and Ω_max are always finite and positive.
     The defaults are the paper's section 6 robot: S_max = 0.5 m/s, Ω_max = 13 rad/s,
     β_max = 3 m/s². The paper gives only S_max and Ω_max; with κ = 0.02 m (our choice; κ does not
     change the kinematics) Eq. 7 gives ϖ_max = 25 rad/s and Eq. 8 gives D = 2·ϖ_max·κ/Ω_max = 1/13 m.
@@ -28,10 +30,11 @@ class RobotParams(Definition):
     (0.5, 13.0)
     """
 
-    wheel_radius: float = Field(0.02, gt=0, description="κ, wheel radius [m]")
-    axle_length: float = Field(1.0 / 13.0, gt=0, description="D, distance between the wheels [m]")
-    max_wheel_speed: float = Field(25.0, gt=0, description="ϖ_max, wheel angular speed limit [rad/s]")
-    max_wheel_acceleration: float = Field(3.0, gt=0, description="β_max, wheel-centre acceleration limit [m/s²]")
+    wheel_radius: positive(1e-3, 5.0) = Field(0.02, description="κ, wheel radius [m] (1 mm … 5 m)")  # type: ignore[valid-type]
+    axle_length: positive(1e-3, 50.0) = Field(1.0 / 13.0, description="D, distance between the wheels [m] (1 mm … 50 m)")  # type: ignore[valid-type]
+    max_wheel_speed: positive(1e-2, 1e4) = Field(25.0, description="ϖ_max, wheel angular speed limit [rad/s] (0.01 … 10⁴)")  # type: ignore[valid-type]
+    max_wheel_acceleration: positive(1e-3, 1e3) = Field(  # type: ignore[valid-type]
+        3.0, description="β_max, wheel-centre acceleration limit [m/s²] (0.001 … 1000)")
 
     @property
     def s_max(self) -> float:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from workbench.controllers import Controller, ControllerContext, factory
+from workbench.errors import InputError, pending
 from workbench.files import check_writable_dir
 from workbench.manifest import library_versions, platform_info
 from workbench.results import write_results
@@ -20,19 +21,39 @@ from workbench.simulate import Result, simulate
 
 
 def build_controllers(loaded: LoadedScenario, names: Sequence[str], options: dict[str, dict[str, Any]]) -> list[Controller]:
-    """Build every named controller for ``loaded`` (fails before any simulation runs)."""
+    """Build every named controller for ``loaded`` (fails before any simulation runs, with the
+    problems of every controller and of the options that could not be read, all at once)."""
     sc = loaded.scenario
     reference = loaded.reference()
-    makers = [factory(n) for n in names]
-    return [make(ControllerContext.for_scenario(sc, reference, options.get(n, {}), source=f"options of controller '{n}'"))
-            for make, n in zip(makers, names)]
+    problems = pending(options)
+    built = []
+    for n in names:
+        try:
+            built.append(factory(n)(ControllerContext.for_scenario(sc, reference, options.get(n, {}),
+                                                                   source=f"options of controller '{n}'")))
+        except InputError as exc:
+            problems += exc.problems
+    if problems:
+        raise InputError(problems)
+    return built
+
+
+def load_checked(scenario: str | Path, options: Any = None) -> LoadedScenario:
+    """Load a scenario; its problems are raised with those of the command's options."""
+    try:
+        return load_scenario(scenario)
+    except InputError as exc:
+        raise InputError(exc.problems + pending(options)) from None
 
 
 def run_scenario(scenario: str | Path, controllers: Sequence[str], options: dict[str, dict[str, Any]] | None = None,
                  out: str | Path | None = None, progress: Callable[[str], None] | None = None) -> list[Result]:
     """Simulate each controller on the scenario file; write ``steps.csv``/``runs.csv`` to ``out``."""
-    options = options or {}
-    loaded = load_scenario(scenario)
+    options = options if options is not None else {}
+    loaded = load_checked(scenario, options)
+    for warning in loaded.warnings:
+        if progress:
+            progress(str(warning))
     built = build_controllers(loaded, controllers, options)
     if out is not None:
         check_writable_dir(out)

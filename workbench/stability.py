@@ -206,10 +206,9 @@ def run_stability(scenario: Any, names: list[str], options: dict[str, dict[str, 
                   method: str = "euler") -> tuple[Any, list[StabilityTable]]:
     """Load a scenario file, build the named controllers (all inputs validated first) and
     analyse each along the scenario's reference; returns (loaded scenario, tables)."""
-    from workbench.runner import build_controllers
-    from workbench.scenario import load_scenario
+    from workbench.runner import build_controllers, load_checked
 
-    loaded = load_scenario(scenario)
+    loaded = load_checked(scenario, options)
     sc = loaded.scenario
     built = build_controllers(loaded, names, options or {})
     reference = loaded.reference()

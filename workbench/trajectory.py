@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import math
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, NamedTuple, Union
@@ -28,8 +27,9 @@ from typing import Annotated, Any, ClassVar, Literal, NamedTuple, Union
 import numpy as np
 from pydantic import Field
 
+from workbench.bounds import POSITION, Angle, Frequency, Length, Position, Speed
 from workbench.errors import InputError, Problem
-from workbench.files import Definition
+from workbench.files import Definition, read_user_text
 
 Derivs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -37,7 +37,8 @@ Derivs = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.nd
 class _Trajectory(Definition):
     direction: Literal["reverse", "forward"] = Field(
         "reverse", description="reverse: continuous heading, S_r < 0 after a cusp; forward: S_r >= 0, heading jumps by pi")
-    stop_speed: float = Field(5e-3, gt=0, description="below this reference speed [m/s] the heading comes from the acceleration and omega_r = 0")
+    stop_speed: float = Field(5e-3, ge=1e-6, le=10.0,
+                              description="below this reference speed [m/s] the heading comes from the acceleration and omega_r = 0")
 
     label: ClassVar[str] = ""
 
@@ -64,9 +65,9 @@ class PaperEq30(_Trajectory):
     """
 
     name: Literal["paper_eq30"]
-    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [1.1, 0.9]
-    amplitude: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.7, 0.7]
-    frequency: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.209, 0.4189]
+    center: Annotated[list[Position], Field(min_length=2, max_length=2)] = [1.1, 0.9]
+    amplitude: Annotated[list[Length], Field(min_length=2, max_length=2)] = [0.7, 0.7]
+    frequency: Annotated[list[Frequency], Field(min_length=2, max_length=2)] = [0.209, 0.4189]
     label: ClassVar[str] = "paper Eq. 30 as printed (sin in x, cos in y: back-and-forth parabola with cusps)"
 
     def derivatives(self, t: np.ndarray) -> Derivs:
@@ -81,9 +82,9 @@ class Figure8(_Trajectory):
     """Klančar–Škrjanc figure-eight: x = 1.1 + 0.7 sin(2πt/T), y = 0.9 + 0.7 sin(4πt/T), T = 30 s."""
 
     name: Literal["figure8"]
-    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [1.1, 0.9]
-    amplitude: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.7, 0.7]
-    period: float = Field(30.0, gt=0, description="time of one full figure-eight [s]")
+    center: Annotated[list[Position], Field(min_length=2, max_length=2)] = [1.1, 0.9]
+    amplitude: Annotated[list[Length], Field(min_length=2, max_length=2)] = [0.7, 0.7]
+    period: float = Field(30.0, ge=0.1, le=1e6, description="time of one full figure-eight [s] (0.1 … 10⁶)")
     label: ClassVar[str] = "Klančar–Škrjanc figure-eight (sin in x, sin in y)"
 
     def derivatives(self, t: np.ndarray) -> Derivs:
@@ -99,10 +100,10 @@ class Circle(_Trajectory):
     """Circle of ``radius`` about ``center`` at constant ``speed``, counter-clockwise if speed > 0."""
 
     name: Literal["circle"]
-    center: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.0, 0.0]
-    radius: float = Field(1.0, gt=0, description="[m]")
-    speed: float = Field(0.2, description="tangential speed [m/s]; negative turns clockwise")
-    start_angle: float = Field(0.0, description="polar angle of the start point [rad]")
+    center: Annotated[list[Position], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    radius: float = Field(1.0, ge=1e-3, le=1e6, description="[m] (1 mm … 1000 km)")
+    speed: Speed = Field(0.2, description="tangential speed [m/s]; negative turns clockwise")
+    start_angle: Angle = Field(0.0, description="polar angle of the start point [rad]")
     label: ClassVar[str] = "circle at constant speed"
 
     def rest_heading(self) -> float:
@@ -120,9 +121,9 @@ class Line(_Trajectory):
     """Straight line from ``start`` along ``heading`` at constant ``speed``."""
 
     name: Literal["line"]
-    start: Annotated[list[float], Field(min_length=2, max_length=2)] = [0.0, 0.0]
-    heading: float = Field(0.0, description="[rad]")
-    speed: float = Field(0.2, ge=0, description="[m/s]")
+    start: Annotated[list[Position], Field(min_length=2, max_length=2)] = [0.0, 0.0]
+    heading: Angle = Field(0.0, description="[rad]")
+    speed: float = Field(0.2, ge=0, le=100.0, description="[m/s]")
     label: ClassVar[str] = "straight line at constant speed"
 
     def rest_heading(self) -> float:
@@ -135,17 +136,92 @@ class Line(_Trajectory):
                 z + self.speed * c, z + self.speed * s, z, z)
 
 
-class CsvTrajectory(_Trajectory):
-    """User trajectory from a CSV file with columns ``t, x, y``; derivatives from smoothing splines.
+#: Most data rows of a CSV trajectory (docs/limits.md; the file may also hold at most 64 MiB).
+MAX_CSV_ROWS = 1_000_000
+#: Longest line of a CSV trajectory [characters] (a row is three numbers).
+MAX_CSV_LINE = 200
+#: Most bad lines of a CSV named one by one; the rest are counted.
+_SHOWN = 10
 
-    Each coordinate is fitted by :func:`scipy.interpolate.make_smoothing_spline` (penalty chosen by
-    generalised cross-validation unless ``smoothing`` is given). Times are shifted so the file's
-    first sample is t = 0; past the last sample the reference holds the last point at rest.
+
+def read_points(path: Path, source: str, where: str) -> np.ndarray:
+    """The (t, x, y) rows of a CSV trajectory file: header ``t,x,y``, then three finite numbers
+    per line (blank lines skipped). Problems are located by line; a file that cannot be read is
+    located at ``where`` in ``source`` (the scenario)."""
+    text = read_user_text(path, "csv", source=source, location=where)
+    lines = text.splitlines()
+    if len(lines) - 1 > MAX_CSV_ROWS:
+        raise InputError(Problem(str(path), "", f"{len(lines) - 1:,} lines; a CSV trajectory holds at most {MAX_CSV_ROWS:,} rows"))
+    if max(map(len, lines), default=0) > MAX_CSV_LINE:
+        long = [i for i, line in enumerate(lines, 1) if len(line) > MAX_CSV_LINE]
+        raise InputError([Problem(str(path), f"line {i}", f"longer than {MAX_CSV_LINE} characters (a row is t,x,y)")
+                          for i in long[:_SHOWN]] + _more(path, len(long)))
+    if not lines or [c.strip() for c in lines[0].split(",")] != ["t", "x", "y"]:
+        raise InputError(Problem(str(path), "line 1", "header must be exactly: t,x,y"))
+    try:
+        arr = np.loadtxt(lines[1:], delimiter=",", dtype=float, ndmin=2, comments=None, quotechar='"')
+    except ValueError:
+        arr = np.zeros((0, 0))
+    if arr.shape[1:] != (3,) or not np.isfinite(arr).all():
+        raise InputError(_bad_lines(path, lines))
+    arr = arr.reshape(-1, 3)
+    for col, name, bound in ((0, "t", 1e10), (1, "x", POSITION), (2, "y", POSITION)):
+        far = np.nonzero(np.abs(arr[:, col]) > bound)[0]
+        if far.size:
+            raise InputError(Problem(str(path), _line(lines, far[0]), f"{name} beyond ±{bound:g} is refused (docs/limits.md)"))
+    back = np.nonzero(np.diff(arr[:, 0]) <= 0)[0]
+    if back.size:
+        raise InputError(Problem(str(path), _line(lines, back[0] + 1), "time must increase strictly"))
+    return arr
+
+
+def _line(lines: list[str], row: int) -> str:
+    """"line N" of data row ``row`` (0-based; blank lines are not rows)."""
+    seen = -1
+    for i, line in enumerate(lines[1:], start=2):
+        if line.strip():
+            seen += 1
+            if seen == row:
+                return f"line {i}"
+    return ""
+
+
+def _more(path: Path, count: int) -> list[Problem]:
+    return [Problem(str(path), "", f"… and {count - _SHOWN} more such lines")] if count > _SHOWN else []
+
+
+def _bad_lines(path: Path, lines: list[str]) -> list[Problem]:
+    """Every line that is not three finite numbers (the first few named, the rest counted)."""
+    bad: list[Problem] = []
+    count = 0
+    for i, row in enumerate(csv.reader(lines[1:]), start=2):
+        if not row:
+            continue
+        try:
+            vals = [float(c) for c in row]
+        except ValueError:
+            why = f"not three numbers: {','.join(row)}"
+        else:
+            why = "" if len(vals) == 3 and all(math.isfinite(v) for v in vals) else "need three finite numbers t,x,y"
+        if why:
+            count += 1
+            if count <= _SHOWN:
+                bad.append(Problem(str(path), f"line {i}", why))
+    return bad + _more(path, count) if bad else [Problem(str(path), "", "not a CSV of t,x,y rows")]
+
+
+class CsvTrajectory(_Trajectory):
+    """User trajectory from a CSV file with columns ``t, x, y``; derivatives from a smoothing spline.
+
+    Both coordinates are fitted by the cubic smoothing spline of :mod:`workbench.smoothing` (the
+    criterion of :func:`scipy.interpolate.make_smoothing_spline`; penalty λ chosen by generalised
+    cross-validation unless ``smoothing`` is given). Times are shifted so the file's first sample
+    is t = 0; past the last sample the reference holds the last point at rest.
     """
 
     name: Literal["csv"]
     path: str = Field(description="CSV file, relative to the scenario file")
-    smoothing: float | None = Field(None, ge=0, description="spline penalty λ; omit for cross-validation")
+    smoothing: float | None = Field(None, ge=0, le=1e12, description="spline penalty λ; omit for cross-validation")
     label: ClassVar[str] = "user CSV trajectory (smoothing-spline derivatives)"
 
     _data: Any = None
@@ -153,43 +229,21 @@ class CsvTrajectory(_Trajectory):
     def bind(self, base: Path, source: str) -> "CsvTrajectory":
         """Read and check the CSV (relative to ``base``); problems are located in ``source``."""
         path = (base / self.path) if not Path(self.path).is_absolute() else Path(self.path)
-        where = "trajectory.path"
-        try:
-            with open(path, newline="", encoding="utf-8") as fh:
-                rows = list(csv.reader(fh))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(Problem(source, where, f"cannot read CSV '{path}': {exc}")) from None
-        if not rows or [c.strip() for c in rows[0]] != ["t", "x", "y"]:
-            raise InputError(Problem(str(path), "line 1", "header must be exactly: t,x,y"))
-        data = []
-        for i, row in enumerate(rows[1:], start=2):
-            if not row:
-                continue
-            try:
-                vals = [float(c) for c in row]
-            except ValueError:
-                raise InputError(Problem(str(path), f"line {i}", f"not three numbers: {','.join(row)}")) from None
-            if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
-                raise InputError(Problem(str(path), f"line {i}", "need three finite numbers t,x,y"))
-            data.append(vals)
-        arr = np.array(data, dtype=float).reshape(-1, 3)
+        arr = read_points(path, source, "trajectory.path")
         if len(arr) < 5:
             raise InputError(Problem(str(path), "", f"too few points: {len(arr)}, need at least 5"))
-        bad = np.nonzero(np.diff(arr[:, 0]) <= 0)[0]
-        if bad.size:
-            raise InputError(Problem(str(path), f"line {bad[0] + 3}", "time must increase strictly"))
-        from scipy.interpolate import make_smoothing_spline
+        from workbench.smoothing import smoothing_spline
 
         t = arr[:, 0] - arr[0, 0]
         try:
-            with warnings.catch_warnings(), np.errstate(all="ignore"):
-                warnings.simplefilter("ignore", RuntimeWarning)   # degenerate input: the ValueError below says it
-                sx = make_smoothing_spline(t, arr[:, 1], lam=self.smoothing)
-                sy = make_smoothing_spline(t, arr[:, 2], lam=self.smoothing)
+            with np.errstate(all="ignore"):
+                spline, _ = smoothing_spline(t, arr[:, 1:], self.smoothing)
         except (ValueError, np.linalg.LinAlgError) as exc:
             raise InputError(Problem(str(path), "", f"cannot fit a smoothing spline to these points: {exc}")) from None
+        if not np.all(np.isfinite(spline.c)):
+            raise InputError(Problem(str(path), "", "cannot fit a smoothing spline to these points (not finite)"))
         bound = self.model_copy()
-        bound._data = (t[-1], sx, sy, (sx.derivative(1), sy.derivative(1)), (sx.derivative(2), sy.derivative(2)))
+        bound._data = (t[-1], spline, spline.derivative(1), spline.derivative(2))
         return bound
 
     @property
@@ -199,13 +253,11 @@ class CsvTrajectory(_Trajectory):
     def derivatives(self, t: np.ndarray) -> Derivs:
         if self._data is None:
             raise RuntimeError("CsvTrajectory used before bind()")
-        t_end, sx, sy, d1, d2 = self._data
-        inside = t <= t_end
-        tc = np.minimum(t, t_end)
-        out = [sx(tc), sy(tc), d1[0](tc), d1[1](tc), d2[0](tc), d2[1](tc)]
-        for i in range(2, 6):
-            out[i] = np.where(inside, out[i], 0.0)
-        return tuple(out)  # type: ignore[return-value]
+        t_end, pos, vel, acc = self._data
+        inside = (t <= t_end)[:, None]
+        tc = np.clip(t, 0.0, t_end)
+        p, v, a = pos(tc), np.where(inside, vel(tc), 0.0), np.where(inside, acc(tc), 0.0)
+        return p[:, 0], p[:, 1], v[:, 0], v[:, 1], a[:, 0], a[:, 1]
 
 
 TrajectoryDef = Annotated[Union[PaperEq30, Figure8, Circle, Line, CsvTrajectory], Field(discriminator="name")]

@@ -38,6 +38,7 @@ SUITES: dict[str, str] = {
     "report": "workbench.bench.report:suite",
     "sweep": "workbench.bench.sweep:suite",
     "grade": "workbench.bench.grade:suite",
+    "inputs": "workbench.bench.inputs:suite",
 }
 
 

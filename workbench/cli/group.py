@@ -14,13 +14,17 @@ import click
 from workbench._version import __version__
 
 
+#: Most problems printed for one command; the rest are counted (docs/limits.md).
+MAX_PROBLEMS = 200
+
+
 class WorkbenchGroup(click.Group):
     """A click group that turns the workbench's own errors into located lines and exit status 2."""
 
     def invoke(self, ctx: click.Context) -> Any:
         import warnings
 
-        from workbench.errors import InputError, SimulationError
+        from workbench.errors import InputError, Problem, SimulationError
 
         default_show = warnings.showwarning
 
@@ -38,8 +42,12 @@ class WorkbenchGroup(click.Group):
         try:
             return super().invoke(ctx)
         except InputError as exc:
-            for problem in exc.problems:
+            for problem in exc.problems[:MAX_PROBLEMS]:
                 click.echo(f"error: {problem}" if problem.severity == "error" else str(problem), err=True)
+            if len(exc.problems) > MAX_PROBLEMS:
+                more = len(exc.problems) - MAX_PROBLEMS
+                rest = Problem(exc.problems[0].source, "", f"… and {more} more problems (the first {MAX_PROBLEMS} are shown)")
+                click.echo(f"error: {rest}", err=True)
             ctx.exit(2)
         except SimulationError as exc:
             click.echo(f"error: run failed: {exc}", err=True)

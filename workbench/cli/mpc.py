@@ -25,7 +25,7 @@ def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, se
     """Spectral radius of A(k) − B·K(k) and controllability of (A(k), B) at every step of SCENARIO."""
     import numpy as np
 
-    from workbench.files import check_writable_dir
+    from workbench.files import check_writable_dir, slug
     from workbench.outputs import checked_out
     from workbench.report.extras import NOT_A_VERDICT
     from workbench.report.stability_plots import stability_figure
@@ -35,11 +35,11 @@ def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, se
     out = check_writable_dir(checked_out("stability", scenario.stem, out))
     loaded, tables = run_stability(scenario, names, options, method)
     for table in tables:
-        csv_path = out / f"stability_{table.controller}.csv"
+        csv_path = out / f"stability_{slug(table.controller)}.csv"
         write_csv(table, csv_path)
         s = table.summary()
         rough = len(s["non_differentiable_steps"])
-        png = stability_figure(csv_path, out / f"stability_{table.controller}.png",
+        png = stability_figure(csv_path, out / f"stability_{slug(table.controller)}.png",
                                f"{table.controller} on {loaded.name}: frozen-time closed loop ({table.meta['gain']})",
                                note=NOT_A_VERDICT.format(rough=rough, n=s["steps"]) if rough else "")
         unstable, lost = s["unstable_steps"], s["uncontrollable_steps"]
@@ -53,9 +53,9 @@ def stability(scenario: Path, controllers: tuple[str, ...], out: Path | None, se
         from workbench.stability_run import run_along
 
         for table in run_along(loaded, names, options):
-            csv_path = out / f"stability_run_{table.controller}.csv"
+            csv_path = out / f"stability_run_{slug(table.controller)}.csv"
             write_csv(table, csv_path)
-            png = stability_figure(csv_path, out / f"stability_run_{table.controller}.png",
+            png = stability_figure(csv_path, out / f"stability_run_{slug(table.controller)}.png",
                                    f"{table.controller} on {loaded.name}: closed loop linearised along its run")
             s = table.summary()
             click.echo(f"{table.controller:10s} {loaded.name} along its run: median spectral radius "

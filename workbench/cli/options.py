@@ -9,7 +9,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, Callable, TypeVar
 
-from workbench.errors import InputError, Problem
+from workbench.errors import Pending, Problem
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -28,8 +28,17 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def parse_sets(items: tuple[str, ...], controllers: list[str]) -> dict[str, dict[str, Any]]:
-    """``("kanayama.kx=2", ...)`` → ``{"kanayama": {"kx": 2.0}}``; every problem reported at once."""
+def parse_sets(items: tuple[str, ...], controllers: list[str]) -> Pending:
+    """``("kanayama.kx=2", ...)`` → ``{"kanayama": {"kx": 2.0}}``. An item that cannot be read is
+    a problem the result carries (:class:`~workbench.errors.Pending`): the controllers validate
+    the items that could be read, and both are reported together.
+
+    Examples
+    --------
+    >>> opts = parse_sets(("kanayama.kx=2", "kanayama", "samson.g=1"), ["kanayama"])
+    >>> dict(opts), [p.location for p in opts.problems]
+    ({'kanayama': {'kx': 2}}, ['kanayama', 'samson.g=1'])
+    """
     out: dict[str, dict[str, Any]] = {}
     problems = []
     for item in items:
@@ -46,9 +55,7 @@ def parse_sets(items: tuple[str, ...], controllers: list[str]) -> dict[str, dict
             problems.append(Problem("argument --set", item, "value must be finite"))
             continue
         out.setdefault(name, {})[option.strip()] = parsed
-    if problems:
-        raise InputError(problems)
-    return out
+    return Pending(out, problems)
 
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -122,7 +129,8 @@ def controller_options(default: str) -> Callable[[F], F]:
 
 def gather_options(controllers: tuple[str, ...], default: str, sets: tuple[str, ...], rulebase: Path | None,
                    engine: str | None, mpc_settings: Path | None) -> tuple[list[str], dict[str, dict[str, Any]]]:
-    """Controller names (default ``default``) and their options from the shared CLI options."""
+    """Controller names (default ``default``) and their options from the shared CLI options
+    (a :class:`~workbench.errors.Pending` carrying the ``--set`` items that could not be read)."""
     names = list(dict.fromkeys(controllers or (default,)))
     options = parse_sets(sets, names)
     for name in names:

@@ -36,7 +36,12 @@ def run(scenario: Path, controllers: tuple[str, ...], out: Path | None, sets: tu
 @cli.command()
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 def check(files: tuple[Path, ...]) -> None:
-    """Validate scenario files, rule bases (.toml, .fis) and settings; every problem at once."""
+    """Validate any user file: scenario, rule base (.toml, .fis), MPC settings, report or sweep spec,
+    exercise; every problem at once.
+
+    The kind is a .fis extension, a top-level kind = "..." line, the file's top-level tables, or
+    its folder (scenarios/, rulebases/, settings/, reports/, sweeps/, exercise.toml): docs/files.md.
+    """
     from workbench.check import check_files
     from workbench.errors import InputError
 

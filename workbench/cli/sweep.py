@@ -37,11 +37,12 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from workbench.folders import FolderLock
+    from workbench.files import slug
     from workbench.sweep.engine import run_sweep
     from workbench.sweep.spec import read_spec
 
     loaded = read_spec(spec)
-    folder = out or Path("runs") / "sweeps" / loaded.spec.name
+    folder = out or Path("runs") / "sweeps" / slug(loaded.spec.name)
     command = " ".join(["workbench", *sys.argv[1:]])
     if not report_only:
         console = Console(stderr=True)

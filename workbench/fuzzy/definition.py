@@ -23,7 +23,7 @@ MATLAB's quoted names with spaces fit). Validation reports every problem of a fi
 from __future__ import annotations
 
 import unicodedata
-from typing import Annotated, Any, Iterable, Literal, Mapping
+from typing import Annotated, Any, ClassVar, Iterable, Literal, Mapping
 
 import numpy as np
 from pydantic import AfterValidator, Field, PrivateAttr, ValidationError, ValidationInfo, field_validator, model_validator
@@ -189,6 +189,8 @@ class Rule(Definition):
 class RuleBase(Definition):
     """A complete fuzzy system (what a rule file holds)."""
 
+    file_kind: ClassVar[str] = "rulebase"
+
     name: Name
     type: Literal["mamdani", "sugeno"] = Field("mamdani", description="Mamdani (fuzzy consequents) or Sugeno "
                                                                       "(constant / linear consequents)")
@@ -212,6 +214,8 @@ class RuleBase(Definition):
 
     def model_post_init(self, __context: Any) -> None:
         # deprecated binding keys of the first form, readable on the variables (see Variable.signal)
+        if not isinstance(self.inputs, dict) or not isinstance(self.outputs, dict):
+            return   # a partial system (only the parts that validated, workbench.validation): nothing to bind
         bound = legacy.variable_binding(self.binding, list(self.inputs), list(self.outputs))
         for name, var in list(self.inputs.items()):
             if bound.get(name):

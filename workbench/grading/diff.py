@@ -15,10 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from workbench.files import write_atomic, write_text_atomic
+from workbench.files import FileNames, write_atomic, write_text_atomic
 from workbench.fuzzy.definition import RuleBase
 from workbench.fuzzy.membership import sample, universe
-from workbench.folders import slug
 
 
 @dataclass
@@ -213,6 +212,7 @@ def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
 
     out.mkdir(parents=True, exist_ok=True)
     names: list[str] = []
+    stems = FileNames()    # variable names become file names: safe and distinct
     for v in d.variables:
         if v.status != "changed":   # only what changed: the teacher sees it at a glance
             continue
@@ -223,11 +223,11 @@ def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
         xb = universe(vb.universe[0], vb.universe[1], d.b.inference.resolution)
         fig = figure_overlay(v.name, vb.unit, xa, {t: sample(s.shape, s.params, xa) for t, s in va.terms.items()},
                              xb, {t: sample(s.shape, s.params, xb) for t, s in vb.terms.items()}, v.changed_terms, d.labels)
-        names.append(f"mf_{v.kind}_{slug(v.name)}.png")
+        names.append(f"{stems(f'mf_{v.kind}', v.name)}.png")
         _write_png(out / names[-1], png_bytes(fig))
     for s in [s for s in d.surfaces if s["max_abs"] > 0]:
         fig = figure_curve_difference(s["output"], s["inputs"], s["axes"], s["a"], s["b"], d.labels, s["unit"])
-        names.append(f"surface_{slug(s['output'])}.png")
+        names.append(f"{stems('surface', s['output'])}.png")
         _write_png(out / names[-1], png_bytes(fig))
     md = diff_markdown(d, names)
     write_text_atomic(out / "diff.md", md)

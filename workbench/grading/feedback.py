@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.grading.output import GradeOutput
-from workbench.folders import slug
+from workbench.files import slug
 
 _STATUS = {
     "valid": "graded", "invalid": "does not validate", "constraints": "breaks the exercise's constraints",

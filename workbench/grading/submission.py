@@ -9,16 +9,14 @@ a file outside what was handed in. Every refusal has a status and a reason a stu
 from __future__ import annotations
 
 import os
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from workbench.errors import InputError, Problem
 from workbench.exercise import Constraints, LoadedExercise
-from workbench.files import sha256_text
+from workbench.files import FileRefused, decode_text, read_user_file, sha256_text, slug  # noqa: F401 (slug: for feedback)
 from workbench.fuzzy.definition import RuleBase
-from workbench.folders import slug
 
 __all__ = ["Skipped", "Submission", "collect", "collect_all", "read_submission", "constraint_problems", "slug"]
 
@@ -141,38 +139,24 @@ def _read(sub: Submission, max_bytes: int) -> str | None:
         sub.refuse("not_rulebase", f"is a '{p.suffix or 'no extension'}' file; hand in a rule base as .toml or .fis")
         return None
     try:
-        if not stat.S_ISREG(p.stat().st_mode):
-            sub.refuse("not_regular", "is not a regular file (a pipe, device or socket); hand in the rule file itself")
-            return None
-        # O_NONBLOCK: a file swapped for a pipe after the check above cannot block the open
-        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
-        with os.fdopen(fd, "rb") as fh:
-            info = os.fstat(fh.fileno())
-            if not stat.S_ISREG(info.st_mode):
-                sub.refuse("not_regular", "is not a regular file (a pipe, device or socket); hand in the rule file itself")
-                return None
-            if info.st_size > max_bytes:
-                sub.refuse("too_large", f"is {info.st_size / 1024:.0f} KiB; a rule base for this exercise is at most "
-                                        f"{max_bytes / 1024:.0f} KiB")
-                return None
-            raw = fh.read(max_bytes + 1)
-    except OSError as exc:
-        sub.refuse("unreadable", f"cannot be read ({exc.strerror or exc})")
-        return None
-    if len(raw) > max_bytes:
-        sub.refuse("too_large", f"is larger than {max_bytes / 1024:.0f} KiB")
+        raw = read_user_file(p, "submission", limit=max_bytes)
+    except FileRefused as exc:   # a FIFO or device is refused at once, never waited on
+        if exc.reason == "too_large":
+            size = f"is {exc.size / 1024:.0f} KiB" if exc.size and exc.size > max_bytes else "is too large"
+            sub.refuse("too_large", f"{size}; a rule base for this exercise is at most {max_bytes / 1024:.0f} KiB")
+        elif exc.reason == "not_regular":   # the reader's own words name what it is (a named pipe, a device ...)
+            sub.refuse("not_regular", f"{exc.problems[0].message}; hand in the rule file itself")
+        else:
+            sub.refuse("unreadable", exc.problems[0].message)
         return None
     sub.sha256 = sha256_text(raw)
     if not raw.strip():
         sub.refuse("empty", "is empty; start from the starter rule base of the exercise and edit it")
         return None
-    if b"\x00" in raw:
-        sub.refuse("binary", "is a binary file, not a text rule base; save it as plain text (.toml or .fis)")
-        return None
     try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        sub.refuse("binary", f"is not UTF-8 text (byte {exc.start}); save it as plain UTF-8 text")
+        return decode_text(raw, sub.id)
+    except InputError as exc:
+        sub.refuse("binary", f"{exc.problems[0].message}; save it as plain text (UTF-8, .toml or .fis)")
         return None
 
 

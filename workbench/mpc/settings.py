@@ -21,13 +21,13 @@ Matrices are stored as full nested lists (JSON-ready); :meth:`MPCSettings.matric
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Mapping
+from typing import Annotated, Any, ClassVar, Mapping
 
 import numpy as np
 from pydantic import AfterValidator, Field, field_validator
 
 from workbench.errors import InputError, Problem
-from workbench.files import Definition, one_of, read_toml, sha256_file, validate
+from workbench.files import Definition, one_of, parse_toml, read_user_file, sha256_text, validate
 from workbench.mpc.discrete import DISCRETISATIONS
 from workbench.mpc.feedforward import FEEDFORWARD
 from workbench.trajectory import LOOKAHEAD
@@ -148,6 +148,7 @@ class MPCSettings(Definition):
 class MPCFile(Definition):
     """A settings file: a single ``[mpc]`` table."""
 
+    file_kind: ClassVar[str] = "mpc"
     mpc: MPCSettings = MPCSettings()
 
 
@@ -193,10 +194,11 @@ def load_settings(path: str | Path | None = None, overrides: Mapping[str, Any] |
     hashes: dict[str, str] = {}
     data: dict[str, Any] = {}
     if path is not None:
-        raw = read_toml(path)
+        content = read_user_file(path, "mpc")
+        raw = parse_toml(content, str(path))
         validate(MPCFile, raw, str(path))
         data = dict(raw.get("mpc", {}))
-        hashes["settings_sha256"] = sha256_file(path)
+        hashes["settings_sha256"] = sha256_text(content)
     if overrides:
         data = _merge(data, _nest(overrides))
         return validate(MPCFile, {"mpc": data}, source).mpc, hashes
@@ -218,8 +220,6 @@ def dumps(settings: MPCSettings) -> str:
 
 def loads(text: str, source: str = "<string>") -> MPCSettings:
     """Settings from TOML text with an ``[mpc]`` table (problems located in ``source``)."""
-    from workbench.files import parse_toml
-
     return validate(MPCFile, parse_toml(text, source), source).mpc
 
 

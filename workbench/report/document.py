@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from workbench.files import FileNames
 from workbench.results import write_csv
 from workbench.report import figures as F
 from workbench.report import tables as T
@@ -66,6 +67,7 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
 
     rep = spec.spec.report
     ver = spec.spec.verdict
+    stems = FileNames()     # scenario names and labels become parts of file names: safe, distinct
     tabdir = folder / "tables"
     tabdir.mkdir(parents=True, exist_ok=True)
     out: list[Section] = []
@@ -84,16 +86,17 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
 
         for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
             keys = [r.key for r in planned if r.scenario.name == name and r.label in pair]
-            csv = f"tables/start_poses_{name}.csv"
+            stem = stems("start_poses", name)
+            csv = f"tables/{stem}.csv"
 
-            def draw(name: str = name, csv: str = csv) -> list[str]:
+            def draw(name: str = name, csv: str = csv, stem: str = stem) -> list[str]:
                 table = V.study(planned, name, pair, ver, lambda r: build(r, spec), progress)
-                V.write(folder, f"start_poses_{name}", table)
+                V.write(folder, stem, table)
                 own = V.own_start(by_name[name])
                 paper_vals = spec.spec.paper.table4 if name == paper_scn else {}
-                return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, f"start_poses_{name}")]
+                return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, stem)]
 
-            files = art.make(f"start_poses_{name}", art.key("start_poses", keys, pair, ver.model_dump()), draw)
+            files = art.make(stem, art.key("start_poses", keys, pair, ver.model_dump()), draw)
             import pandas as pd
 
             studies[name] = pd.read_csv(folder / csv)
@@ -156,30 +159,34 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                  f"start pose {tuple(sc.initial.pose)}; S_max = {sc.robot.s_max:g} m/s, Ω_max = {sc.robot.omega_max:g} rad/s, "
                  f"β_max = {sc.robot.max_wheel_acceleration:g} m/s²."]
         if "errors" in rep.figures:
-            files = art.make(f"errors_{name}", art.key("errors", all_keys, names),
-                             lambda: F.save(F.figure_errors(part, name, names), folder, f"errors_{name}"))
+            stem = stems("errors", name)
+            files = art.make(stem, art.key("errors", all_keys, names),
+                             lambda: F.save(F.figure_errors(part, name, names), folder, stem))
             lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
-            files = art.make(f"compute_time_{name}", art.key("compute_time", all_keys, names),
-                             lambda: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names), folder, f"compute_time_{name}"))
+            stem = stems("compute_time", name)
+            files = art.make(stem, art.key("compute_time", all_keys, names),
+                             lambda: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names), folder, stem))
             lines += _pngs(files, f"compute time on {name}")
         for r in mine:
             run = runs_of[r.label]
             shown = names[r.label]
             if "paths" in rep.figures:
-                files = art.make(f"path_{name}_{r.label}", art.key("path", r.key, shown),
-                                 lambda: F.save(F.figure_path(run, shown, name), folder, f"path_{name}_{r.label}"))
+                stem = stems("path", name, r.label)
+                files = art.make(stem, art.key("path", r.key, shown),
+                                 lambda: F.save(F.figure_path(run, shown, name), folder, stem))
                 lines += _pngs(files, f"path of {shown} on {name}")
             if "commands" in rep.figures:
-                files = art.make(f"commands_{name}_{r.label}", art.key("commands", r.key, shown),
+                stem = stems("commands", name, r.label)
+                files = art.make(stem, art.key("commands", r.key, shown),
                                  lambda: F.save(F.figure_commands(run, shown, name, sc.robot.s_max, sc.robot.omega_max),
-                                                folder, f"commands_{name}_{r.label}"))
+                                                folder, stem))
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art))
+    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems))
     if "stability" in rep.figures:
-        out.extend(extras.stability_sections(spec, planned, folder, art, steps, names))
+        out.extend(extras.stability_sections(spec, planned, folder, art, steps, names, stems))
 
     notes = {n: by_name[n].scenario.notes for n in scenarios}
     out.append(("Paper versus workbench", paper_versus_workbench(ctx, spec.spec.paper, paper_scn, rep.metrics, notes,

@@ -10,8 +10,9 @@ from typing import Any
 Section = tuple[str, str]
 
 
-def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any) -> list[Section]:
-    """Membership-function and control-surface figures of every rule base in the report."""
+def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any, stems: Any) -> list[Section]:
+    """Membership-function and control-surface figures of every rule base in the report (file
+    names from ``stems``, the report's :class:`~workbench.files.FileNames`)."""
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
     from workbench.files import sha256_file
@@ -31,10 +32,10 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
                 data.curves, data.matrices = [], []
             data.firing = []
             units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
-            pngs = write_figures(data, folder / "figures", svg=True, units=units)
+            pngs = write_figures(data, folder / "figures", svg=True, units=units, names=stems, owner=str(path))
             return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
 
-        files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
+        files = art.make(stems("fuzzy", Path(path).stem, owner=str(path)), art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
         name, description = _title(path, load)
         lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "
@@ -64,16 +65,22 @@ def _title(path: str, load: Any) -> tuple[str, str]:
 
 
 def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any,
-                       names: dict[str, str] | None = None) -> list[Section]:
+                       names: dict[str, str] | None = None, stems: Any = None) -> list[Section]:
     """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario; for a
     law without a linearisation at zero error (the fuzzy one), the closed loop linearised along
-    its own run first, and the frozen-time figure labelled, inside it, as no verdict."""
+    its own run first, and the frozen-time figure labelled, inside it, as no verdict. ``names``
+    maps run labels to how they are shown; ``stems`` (the report's
+    :class:`~workbench.files.FileNames`) makes the file names."""
     import numpy as np
 
     from workbench.report.runs import build
     from workbench.report.stability_plots import read_table, stability_figure
 
     names = names or {}
+    if stems is None:
+        from workbench.files import FileNames
+
+        stems = FileNames()
     lines = ["Frozen-time closed loop A(k) − B·K(k) of the linearised error model (Eq. 25) at every step along "
              "the reference: the MPC's own gain, and for the other controllers a numerical linearisation of their law. "
              "Spectral radius ≥ 1 marks a step where the frozen loop is not contracting; shaded spans are where "
@@ -92,7 +99,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
         seen.add(key)
         sc = r.scenario.scenario
         shown = names.get(r.label, r.label)
-        name = f"stability_{r.label}_{r.scenario.name}"
+        name = stems("stability", r.label, r.scenario.name)
         csv, png = f"tables/{name}.csv", f"figures/{name}.png"
 
         def draw(r: Any = r, sc: Any = sc, csv: str = csv, png: str = png, shown: str = shown) -> list[str]:
@@ -110,7 +117,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
         c = read_table(folder / csv)
         rough = int(np.sum(~np.asarray(c.get("differentiable", np.ones(1, bool)), dtype=bool)))
         if rough:
-            run_name = f"stability_run_{r.label}_{r.scenario.name}"
+            run_name = stems("stability_run", r.label, r.scenario.name)
             run_csv, run_png = f"tables/{run_name}.csv", f"figures/{run_name}.png"
 
             def draw_run(r: Any = r, sc: Any = sc, csv: str = run_csv, png: str = run_png, shown: str = shown) -> list[str]:

@@ -120,17 +120,6 @@ def plot_rule_table(ax: Any, columns: list[str], rows: list[tuple[str, list[str]
     return table
 
 
-def safe_name(text: str) -> str:
-    """``text`` as part of a file name: letters, digits, ``_``, ``-`` and ``.`` kept, the rest ``_``.
-
-    Examples
-    --------
-    >>> safe_name("../range error ☃"), safe_name("v")
-    ('_range_error__', 'v')
-    """
-    return "".join(c if (c.isascii() and c.isalnum()) or c in "_-." else "_" for c in text).lstrip(".") or "_"
-
-
 def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
     """An x range to zoom into when all term peaks but the last sit in less than a quarter of
     the universe (as the range error's Z, VN, N, M do inside 0-0.05 m of 0-1 m), else None."""
@@ -144,11 +133,16 @@ def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, 
     return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
 
 
-def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None) -> list[Path]:
+def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None,
+                  names: Any = None, owner: str = "") -> list[Path]:
     """Draw every figure of ``data`` (a FigureData) as PNG (and SVG) files in ``out``; returns the
     PNG paths. ``units`` (variable name → unit) labels the axes of control curves and surfaces
     (default: the units of ``data.variables``). Figures use fixed margins and no pyplot state
-    (see :func:`figures.new_figure`) and are saved through :func:`workbench.report.audit.save_figure`."""
+    (see :func:`figures.new_figure`) and are saved through :func:`workbench.report.audit.save_figure`.
+    File names are made of the rule base's and the variables' names through ``names`` (the
+    :class:`~workbench.files.FileNames` of ``out``; ``owner`` tells rule bases of the same name
+    apart), so they are safe and never collide."""
+    from workbench.files import FileNames
     from workbench.report.audit import save_figure
     from workbench.report.figures import new_figure
 
@@ -156,8 +150,11 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
     paths = []
     units = dict(units) if units is not None else {v["name"]: v["unit"] for v in data.variables}
 
-    def save(fig: Any, name: str) -> None:
-        path = out / f"{safe_name(data.name)}_{safe_name(name)}.png"
+    names = names if names is not None else FileNames()
+
+    def save(fig: Any, kind: str, variable: str = "") -> None:
+        parts = (data.name, kind, variable) if variable else (data.name, kind)
+        path = out / f"{names(*parts, owner=owner)}.png"
         save_figure(fig, path, svg=svg)
         paths.append(path)
 
@@ -179,7 +176,7 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
             plot_memberships(zoom, v["x"], v["terms"], v["name"], v["unit"], window=window)
             zoom.set_title(f"zoom: {window[0]:.3g} to {window[1]:.3g} {v['unit']}".rstrip(), fontsize=9)
             fig.suptitle(f"membership functions of {v['name']}", fontsize=10)
-        save(fig, f"mf_{v['kind']}_{v['name']}")
+        save(fig, f"mf_{v['kind']}", v["name"])
     for c in data.curves:
         if len(c["inputs"]) == 1:
             fig = new_figure(6, 3.4, top=0.4)
@@ -189,11 +186,11 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
             fig = new_figure(6.4, 4.2, top=0.4, right=0.2)
             plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1],
                          c["output"], {**units, c["output"]: c["unit"]})
-        save(fig, f"curve_{c['output']}")
+        save(fig, "curve", c["output"])
     for m in data.matrices:
         fig = new_figure(6, 4.5, left=0.9, top=0.4)
         plot_rule_matrix(fig.subplots(), m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
-        save(fig, f"rules_{m['output']}")
+        save(fig, "rules", m["output"])
     table = getattr(data, "rule_table", None)
     if table and table.get("rows"):
         rows = table["rows"]
@@ -206,7 +203,7 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
             ax = fig.subplots()
             plot_activations(ax, f["rules"])
             ax.set_title(f"rule activations, {f['output']} = {f['value']:.4g}", fontsize=9)
-            save(fig, f"firing_{f['output']}")
+            save(fig, "firing", f["output"])
             continue
         fig = new_figure(10, 3.6, left=1.6, top=0.4)
         a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 2], "wspace": 0.35})
@@ -215,5 +212,5 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
         a1.set_title(f"rule activations at {at}", fontsize=9)
         plot_firing(a2, f["x"], f["terms"], f["grid"], f["set"], f["value"], f["output"], f["unit"])
         a2.set_title(f"aggregated {f['output']} set and its defuzzified value", fontsize=9)
-        save(fig, f"firing_{f['output']}")
+        save(fig, "firing", f["output"])
     return paths

@@ -27,12 +27,12 @@ Paths in a spec are relative to the spec file. Example (``reports/paper.toml`` i
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field
 
 from workbench.errors import InputError, Problem, unknown_name
-from workbench.files import Definition, load
+from workbench.files import Definition, Name, known, one_of, read_toml, validate
 from workbench.metrics import METRICS
 from workbench.report.verdict import VerdictSpec
 
@@ -43,7 +43,7 @@ FIGURES = ("membership", "paths", "compute_time", "commands", "errors", "control
 class ControllerSpec(Definition):
     """One controller of a report."""
 
-    label: str = Field("", description="name in tables and CSVs; defaults to type (+ engine)")
+    label: Name = Field("", description="name in tables and CSVs; defaults to type (+ engine)")
     type: str = Field(description="controller registry name: kanayama, samson, fuzzy, mpc, mpc_qp")
     rulebase: str | None = Field(None, description="fuzzy rule base, relative to the spec")
     engine: Literal["fast", "skfuzzy"] | None = None
@@ -66,39 +66,82 @@ class PaperNumbers(Definition):
     notes: str = ""
 
 
+#: Names from the metric, table and figure registries (each unknown item is its own problem).
+MetricName = Annotated[str, AfterValidator(one_of("metric", METRICS))]
+TableName = Annotated[str, AfterValidator(one_of("table", TABLES))]
+FigureName = Annotated[str, AfterValidator(one_of("figure", FIGURES))]
+
+
 class ReportSection(Definition):
     """The ``[report]`` table."""
 
-    name: str = ""
+    name: Name = ""
     title: str = "Controller comparison"
     description: str = ""
     seed: int = 0
     scenarios: list[str] = Field(min_length=1)
-    metrics: list[str] = Field(default_factory=lambda: ["total_error", "iae", "rms_error", "max_error",
-                                                        "settling_time", "mean_error_after_transient",
-                                                        "control_effort", "limited_share"])
-    tables: list[str] = Field(default_factory=lambda: list(TABLES))
-    figures: list[str] = Field(default_factory=lambda: list(FIGURES))
-
-    @model_validator(mode="after")
-    def _names(self) -> "ReportSection":
-        problems = []
-        for key, valid, kind in (("metrics", METRICS, "metric"), ("tables", TABLES, "table"), ("figures", FIGURES, "figure")):
-            for i, name in enumerate(getattr(self, key)):
-                if name not in valid:
-                    problems.append(f"{key}[{i}]: {unknown_name(kind, name, valid)}")
-        if problems:
-            raise ValueError("; ".join(problems))
-        return self
+    metrics: list[MetricName] = Field(default_factory=lambda: [
+        "total_error", "iae", "rms_error", "max_error", "settling_time", "mean_error_after_transient",
+        "control_effort", "limited_share"])
+    tables: list[TableName] = Field(default_factory=lambda: list(TABLES))
+    figures: list[FigureName] = Field(default_factory=lambda: list(FIGURES))
 
 
 class ReportSpec(Definition):
     """A whole report spec."""
 
+    file_kind: ClassVar[str] = "report"
+
     report: ReportSection
     controllers: list[ControllerSpec] = Field(min_length=1)
     paper: PaperNumbers = PaperNumbers()
     verdict: VerdictSpec = VerdictSpec()
+
+    @classmethod
+    def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
+        """Files exist, controller types are registered, labels are unique, the paper's numbers
+        name controllers of the spec: each check runs on the tables that validated."""
+        base: Path = context.get("base", Path("."))
+        problems: list[Problem] = []
+        report, controllers, paper = parts.get("report"), parts.get("controllers"), parts.get("paper")
+        if known(report, "scenarios"):
+            for i, s in enumerate(report.scenarios):
+                if s is not None and not (base / s).is_file():
+                    problems.append(Problem(source, f"report.scenarios[{i}]", f"scenario file not found: {s}"))
+        if controllers is None:
+            return problems
+        from workbench.controllers import available
+
+        valid = available()
+        labels: dict[str, int] = {}
+        for i, c in enumerate(controllers):
+            if c is None:
+                continue
+            if c.type is not None and c.type not in valid:
+                problems.append(Problem(source, f"controllers[{i}].type", unknown_name("controller", c.type, valid)))
+            for key in ("rulebase", "settings"):
+                rel = getattr(c, key)
+                if rel is not None and not (base / rel).is_file():
+                    problems.append(Problem(source, f"controllers[{i}].{key}", f"file not found: {rel}"))
+            if c.label is None or c.type is None:
+                continue
+            if c.name in labels:
+                problems.append(Problem(source, f"controllers[{i}].label", f"duplicate label '{c.name}' "
+                                                                           f"(controllers[{labels[c.name]}] has it)"))
+            labels.setdefault(c.name, i)
+        if paper is not None:
+            for key in ("table4", "processing_time_s"):
+                for label in getattr(paper, key) or {}:
+                    if label not in labels:
+                        problems.append(Problem(source, f"paper.{key}.{label}", unknown_name("controller label", label, labels)))
+        verdict = parts.get("verdict")
+        if verdict is not None:
+            for key in ("controllers", "tuning"):
+                for i, label in enumerate(getattr(verdict, key) or []):
+                    if label not in labels:
+                        where = f"verdict.{key}.{label}" if key == "tuning" else f"verdict.controllers[{i}]"
+                        problems.append(Problem(source, where, unknown_name("controller label", label, labels)))
+        return problems
 
 
 class LoadedSpec:
@@ -142,41 +185,11 @@ class LoadedSpec:
 
 
 def load_spec(path: str | Path) -> LoadedSpec:
-    """Load and validate a report spec: names, files and labels are all checked before any run."""
+    """Load and validate a report spec: names, files and labels are all checked before any run,
+    every problem at once (see :mod:`workbench.validation`)."""
     path = Path(path)
-    spec = load(ReportSpec, path)
-    loaded = LoadedSpec(spec, path)
-    src = str(path)
-    problems: list[Problem] = []
-    for i, s in enumerate(spec.report.scenarios):
-        if not loaded.scenarios[i].is_file():
-            problems.append(Problem(src, f"report.scenarios[{i}]", f"scenario file not found: {s}"))
-    from workbench.controllers import available
-
-    valid = available()
-    labels: set[str] = set()
-    for i, c in enumerate(spec.controllers):
-        if c.type not in valid:
-            problems.append(Problem(src, f"controllers[{i}].type", unknown_name("controller", c.type, valid)))
-        for key in ("rulebase", "settings"):
-            rel = getattr(c, key)
-            if rel is not None and not loaded.resolve(rel).is_file():  # type: ignore[union-attr]
-                problems.append(Problem(src, f"controllers[{i}].{key}", f"file not found: {rel}"))
-        if c.name in labels:
-            problems.append(Problem(src, f"controllers[{i}].label", f"duplicate label '{c.name}'"))
-        labels.add(c.name)
-    for key in ("table4", "processing_time_s"):
-        for label in getattr(spec.paper, key):
-            if label not in labels:
-                problems.append(Problem(src, f"paper.{key}.{label}", unknown_name("controller label", label, labels)))
-    for key in ("controllers", "tuning"):
-        for i, label in enumerate(getattr(spec.verdict, key)):
-            if label not in labels:
-                problems.append(Problem(src, f"verdict.{key}.{label}" if key == "tuning" else f"verdict.controllers[{i}]",
-                                        unknown_name("controller label", label, labels)))
-    if problems:
-        raise InputError(problems)
-    return loaded
+    spec = validate(ReportSpec, read_toml(path, "report"), str(path), {"base": path.parent})
+    return LoadedSpec(spec, path)
 
 
 def check_file(path: Path) -> list[Problem]:

@@ -12,10 +12,9 @@ from workbench.disturbance import Disturbance
 from workbench.errors import Problem, unknown_name
 from workbench.metrics import UNITS
 from workbench.results import RUN_ID_COLUMNS
-from workbench.sweep.spec import Axis, LoadedSpec
+from workbench.sweep.spec import MAX_RUNS, Axis, LoadedSpec, axis_problems
 
-#: The largest sweep accepted (runs, before identical runs are merged); docs/sweeps.md.
-MAX_RUNS = 100_000
+__all__ = ["MAX_RUNS", "axis_problems", "axis_size", "axis_values", "count_runs", "fixed_columns", "report_problems"]
 
 #: Metric columns every runs.csv of a sweep has, in order.
 METRIC_COLUMNS = tuple(UNITS)
@@ -44,41 +43,6 @@ def report_problems(spec: LoadedSpec, source: str) -> list[Problem]:
         if g not in columns:
             out.append(Problem(source, f"report.group[{i}]", unknown_name("runs.csv column", g, columns)))
     return out
-
-
-def axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
-    where = f"axes[{i}]"
-    given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
-    if len(given) != 1:
-        what = "none" if not given else " and ".join(given)
-        return [Problem(source, where, f"give exactly one of values, linspace or random (got {what})")]
-    if axis.values is not None and not axis.values:
-        return [Problem(source, f"{where}.values", "empty axis: give at least one value")]
-    if axis.linspace is not None:
-        count = axis.linspace[2]
-        if count != int(count) or count < 1:
-            return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
-        if count > MAX_RUNS:
-            return [Problem(source, f"{where}.linspace", f"count (third item) {count:g} is above the maximum of "
-                                                         f"{MAX_RUNS:,} runs per sweep (docs/sweeps.md)")]
-    if axis.random is not None:
-        out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
-               for b in ("low", "high") if getattr(axis, b) is None]
-        if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
-            out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
-        if not out and axis.random == "integers":
-            for b in ("low", "high"):
-                value = getattr(axis, b)
-                if value != int(value) or abs(value) > 2 ** 53:
-                    out.append(Problem(source, f"{where}.{b}", f"an integers axis needs a whole number of at most "
-                                                               f"2^53 in size, got {value:g}"))
-        elif not out and not math.isfinite(float(axis.high) - float(axis.low)):  # type: ignore[arg-type]
-            out.append(Problem(source, f"{where}.high", f"high − low must be a finite number, got "
-                                                        f"{axis.high:g} − {axis.low:g}"))
-        return out
-    if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
-        return [Problem(source, where, "low/high only apply to a random axis")]
-    return []
 
 
 def count_runs(spec: LoadedSpec, controllers: list[str]) -> tuple[int, str]:

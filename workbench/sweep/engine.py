@@ -26,6 +26,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 from workbench.errors import InputError, Problem, SimulationError
 from workbench.folders import FolderLock
+from workbench.files import slug
 from workbench.sweep.plan import Task, plan
 from workbench.sweep.scheduler import connect
 from workbench.sweep.spec import read_spec
@@ -206,7 +207,9 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
         raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))
     spec = read_spec(spec_path)
     the_plan = plan(spec, controllers)
-    out = Path(out) if out is not None else Path("runs") / "sweeps" / spec.spec.name
+    out = Path(out) if out is not None else Path("runs") / "sweeps" / slug(spec.spec.name)
+    if workers is not None and workers < 1:
+        raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
     store = Store(out, the_plan, fmt)
     store.guard(force)
     execution = _Execution(workers, scheduler, processes, connect_timeout)

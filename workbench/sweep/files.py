@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from workbench.errors import InputError, Problem, SimulationError
-from workbench.files import parse_toml, sha256_text
+from workbench.files import parse_toml, read_user_text, sha256_text, write_text_atomic
 from workbench.folders import PrivateFolder
 from workbench.sweep import locations as loc
 
@@ -24,7 +24,7 @@ from workbench.sweep import locations as loc
 FILE_OPTIONS: dict[str, tuple[str, ...]] = {"fuzzy": ("rulebase",), "mpc": ("settings",), "mpc_qp": ("settings",)}
 
 
-def base_files(controller: str, options: dict[str, Any], base: Path) -> dict[str, str]:
+def base_files(controller: str, options: dict[str, Any], base: Path, source: str = "sweep spec") -> dict[str, str]:
     """Texts of the files ``controller`` reads with ``options`` (paths relative to ``base``);
     the fuzzy controller's default rule base is read too, so its hash enters the run id."""
     out: dict[str, str] = {}
@@ -38,10 +38,8 @@ def base_files(controller: str, options: dict[str, Any], base: Path) -> dict[str
             continue
         else:
             path = Path(value) if Path(value).is_absolute() else base / value
-        try:
-            out[key] = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise InputError(Problem(f"options.{controller}.{key}", "", f"cannot read '{path}': {exc.strerror}")) from None
+        out[key] = read_user_text(path, "rulebase" if key == "rulebase" else "mpc", source=source,
+                                  location=f"options.{controller}.{key}")
     return out
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 import numpy as np
@@ -88,7 +89,7 @@ class _Applier:
         self.spec, self.base, self.controllers = spec, base, controllers
         self.template = dict(base, disturbance=base["disturbance"] or Disturbance().model_dump(mode="json"))
         self.source = str(spec.path)
-        self.files = {c: base_files(c, spec.spec.options.get(c, {}), spec.path.parent) for c in controllers}
+        self.files = {c: base_files(c, spec.spec.options.get(c, {}), spec.path.parent, self.source) for c in controllers}
 
     def check(self, location: str) -> str | None:
         """``None`` if ``location`` names something, else why not."""
@@ -161,7 +162,9 @@ class _Applier:
             ref = sample(sc.trajectory, sc.simulation.ts, 1, lookahead=0)
             pose = loc.place_start(sc.initial.pose, (float(ref.x[0]), float(ref.y[0]), float(ref.theta[0])),
                                    start.get("distance"), start.get("bearing"), start.get("heading"))
-            sc = sc.model_copy(update={"initial": sc.initial.model_copy(update={"pose": pose})})
+            placed = sc.model_dump(mode="json")
+            placed["initial"]["pose"] = pose
+            sc = validate(Scenario, placed, self.source)      # the placed pose is checked like any other
         files = {}
         for c in self.controllers:
             files[c] = dict(self.files[c])
@@ -224,10 +227,6 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
         if n not in valid:
             where = f"controllers[{s.controllers.index(n)}]" if n in s.controllers else ""
             problems.append(Problem(source if where else "argument --controller", where, unknown_name("controller", n, valid)))
-    if not spec.scenario_path.exists():
-        problems.append(Problem(source, "scenario", f"file not found: {spec.scenario_path}"))
-    for i, a in enumerate(s.axes):
-        problems += axis_problems(i, a, source)
     problems += report_problems(spec, source)
     if not any(p.location.endswith(".linspace") for p in problems):
         total, product = count_runs(spec, names)
@@ -361,3 +360,11 @@ def run_id(scenario: dict[str, Any], controller: str, options: dict[str, Any], f
            "files": {k: sha256_text(v) for k, v in files.items()}, "workbench": __version__}
     return sha256_text(json.dumps(key, sort_keys=True, default=str))[:16]
 
+
+def check_file(path: Path) -> list[Problem]:
+    """``workbench check`` for sweep specs: the spec, then every point of it planned against its
+    base scenario and controllers (nothing runs). Raises the errors; no warnings."""
+    from workbench.sweep.spec import read_spec
+
+    plan(read_spec(path))
+    return []

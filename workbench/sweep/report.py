@@ -14,8 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import InputError, Problem
-from workbench.files import validate, write_atomic, write_text_atomic
-from workbench.folders import slug
+from workbench.files import slug, validate, write_atomic, write_text_atomic
 from workbench.sweep.spec import ReportSpec
 from workbench.sweep.store import MANIFEST, load_runs, read_manifest
 

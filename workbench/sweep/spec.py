@@ -39,19 +39,21 @@ random numbers: differences between cells are not sampling noise).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from workbench.files import Definition, load, sha256_file
+from workbench.errors import Problem, unknown_name
+from workbench.files import Definition, Name, known, parse_toml, read_user_file, sha256_text, validate
 
 
 class Axis(Definition):
     """One axis of a sweep: a location and its values (grid) or a distribution (random)."""
 
     location: str = Field(description="what the axis changes; see workbench.sweep.locations")
-    label: str = Field("", description="column name in runs.csv (default: the location)")
+    label: Name = Field("", description="column name in runs.csv (default: the location)")
     values: list[Any] | None = Field(None, description="grid values")
     linspace: list[float] | None = Field(None, min_length=3, max_length=3, description="[start, stop, count]")
     random: Literal["uniform", "integers"] | None = Field(None, description="distribution of a random axis")
@@ -82,10 +84,52 @@ class ReportSpec(Definition):
     title: str = ""
 
 
+#: The largest sweep accepted (runs, before identical runs are merged); docs/sweeps.md.
+MAX_RUNS = 100_000
+
+
+def axis_problems(i: int, axis: Axis, source: str) -> list[Problem]:
+    """What is wrong with the shape of ``axes[i]`` (its fields as far as they validated)."""
+    where = f"axes[{i}]"
+    given = [k for k in ("values", "linspace", "random") if getattr(axis, k) is not None]
+    if len(given) != 1:
+        what = "none" if not given else " and ".join(given)
+        return [Problem(source, where, f"give exactly one of values, linspace or random (got {what})")]
+    if axis.values is not None and not axis.values:
+        return [Problem(source, f"{where}.values", "empty axis: give at least one value")]
+    if axis.linspace is not None:
+        count = axis.linspace[2]
+        if count != int(count) or count < 1:
+            return [Problem(source, f"{where}.linspace", f"count (third item) must be a whole number >= 1, got {count:g}")]
+        if count > MAX_RUNS:
+            return [Problem(source, f"{where}.linspace", f"count (third item) {count:g} is above the maximum of "
+                                                         f"{MAX_RUNS:,} runs per sweep (docs/sweeps.md)")]
+    if axis.random is not None:
+        out = [Problem(source, f"{where}.{b}", f"a random axis needs both bounds low and high; '{b}' is missing")
+               for b in ("low", "high") if getattr(axis, b) is None]
+        if not out and axis.low is not None and axis.high is not None and not axis.low < axis.high:
+            out.append(Problem(source, f"{where}.high", f"must be > low ({axis.low:g}), got {axis.high:g}"))
+        if not out and axis.random == "integers":
+            for b in ("low", "high"):
+                value = getattr(axis, b)
+                if value != int(value) or abs(value) > 2 ** 53:
+                    out.append(Problem(source, f"{where}.{b}", f"an integers axis needs a whole number of at most "
+                                                               f"2^53 in size, got {value:g}"))
+        elif not out and not math.isfinite(float(axis.high) - float(axis.low)):  # type: ignore[arg-type]
+            out.append(Problem(source, f"{where}.high", f"high − low must be a finite number, got "
+                                                        f"{axis.high:g} − {axis.low:g}"))
+        return out
+    if axis.values is None and axis.random is None and (axis.low is not None or axis.high is not None):
+        return [Problem(source, where, "low/high only apply to a random axis")]
+    return []
+
+
 class SweepSpec(Definition):
     """A validated sweep spec (plain data)."""
 
-    name: str = ""
+    file_kind: ClassVar[str] = "sweep"
+
+    name: Name = ""
     description: str = ""
     notes: str = ""
     scenario: str = Field(description="base scenario file, relative to the spec")
@@ -97,6 +141,27 @@ class SweepSpec(Definition):
     seed: int = Field(0, ge=0)
     record_steps: bool = True
     report: ReportSpec = ReportSpec()
+
+    @classmethod
+    def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
+        """Controllers are registered, the base scenario exists, every axis has one kind of
+        values; the checks that need the scenario are in :func:`workbench.sweep.plan.plan`."""
+        from workbench.controllers import available
+
+        problems = []
+        valid = available()
+        for i, name in enumerate(parts.get("controllers") or []):
+            if name is not None and name not in valid:
+                problems.append(Problem(source, f"controllers[{i}]", unknown_name("controller", name, valid)))
+        scenario = parts.get("scenario")
+        if scenario is not None:
+            path = Path(scenario) if Path(scenario).is_absolute() else context.get("base", Path(".")) / scenario
+            if not path.is_file():
+                problems.append(Problem(source, "scenario", f"file not found: {path}"))
+        for i, axis in enumerate(parts.get("axes") or []):
+            if known(axis, "location"):
+                problems += axis_problems(i, axis, source)
+        return problems
 
 
 class LoadedSpec:
@@ -112,9 +177,11 @@ class LoadedSpec:
 
 
 def read_spec(path: str | Path) -> LoadedSpec:
-    """Read and type-check a spec file (the semantic checks are in :func:`workbench.sweep.plan.plan`)."""
+    """Read and check a spec file, every problem at once (the checks that need the base scenario
+    are in :func:`workbench.sweep.plan.plan`)."""
     path = Path(path)
-    spec = load(SweepSpec, path)
+    raw = read_user_file(path, "sweep")
+    spec = validate(SweepSpec, parse_toml(raw, str(path)), str(path), {"base": path.parent})
     if not spec.name:
         spec = spec.model_copy(update={"name": path.stem})
-    return LoadedSpec(spec, path, sha256_file(path))
+    return LoadedSpec(spec, path, sha256_text(raw))
