@@ -3,13 +3,21 @@
 An exercise is plain data, validated once, every problem located::
 
     [exercise]            name, title, level, summary, starter ("starter.toml"), readme,
-                          solution ("teacher/solution.toml", optional)
+                          solution ("teacher/solution.toml", optional), system ("robot" | "free")
     [[scenarios]]         name, file (relative to the exercise folder), hidden, duration, seed
-    [constraints]         what a submission must be: required signals and commands, term and
-                          rule counts, allowed shapes, variables and rules locked to the starter,
-                          compute caps (resolution, lookup refinement, file size)
+    [constraints]         what a submission must be: its type, inputs and outputs (free) or the
+                          signals and commands it binds (robot), term and rule counts, allowed
+                          shapes, variables and rules locked to the starter, compute caps
+                          (resolution, lookup refinement, file size)
     [[rubric]]            check = "validates" | "no_coverage_holes" | "coupled" | "metric" |
-                          "corridor" | "beats", points, text, hint, and the check's keys
+                          "corridor" | "beats" | "output_at" | "matches_solution" | "monotone",
+                          points, text, hint, and the check's keys
+
+``system = "robot"`` (the default): a submission drives the robot through its ``[binding]`` on
+every scenario, and the run items score the runs. ``system = "free"``: a submission is a
+free-standing fuzzy system (the tipping problem, say) graded at evaluation points only: it has
+no scenarios, its inputs are named as the starter's, and the point items (``output_at``,
+``matches_solution``, ``monotone``) evaluate it. Point items work in robot exercises too.
 
 Hidden scenarios (``hidden = true``) are run like the others but a student only ever reads
 "hidden scenario N: passed/failed": never their name, file, seed or parameters. See
@@ -24,16 +32,18 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 
 from pydantic import AfterValidator, Field
 
+from workbench.controllers.binding import SIGNALS
 from workbench.errors import InputError, Problem, unknown_name
+from workbench.exercise_points import POINT_ITEMS, MatchesSolution, Monotone, OutputAt, with_systems
+from workbench.exercise_points import Item as _Item
 from workbench.files import Definition, checked, known, one_of, read_toml, validate_parts
-from workbench.fuzzy.definition import SIGNALS, RuleBase, Signal
+from workbench.fuzzy.definition import RuleBase
+from workbench.fuzzy.legacy import LegacySignal as Signal
 from workbench.fuzzy.membership import SHAPES
 
 Command = Literal["v", "omega"]
 #: A membership shape name (each unknown one is its own problem).
 ShapeName = Annotated[str, AfterValidator(one_of("membership shape", SHAPES))]
-#: A signal or command name, as a key of ``constraints.terms``.
-TermsKey = Annotated[str, AfterValidator(one_of("signal or command", (*SIGNALS, "v", "omega")))]
 
 
 class ExerciseInfo(Definition):
@@ -46,6 +56,9 @@ class ExerciseInfo(Definition):
     starter: str = Field("starter.toml", description="starter rule base handed out to students")
     readme: str = Field("README.md", description="the instructions handed out to students")
     solution: str | None = Field("teacher/solution.toml", description="reference solution (teacher only)")
+    system: Literal["robot", "free"] = Field(
+        "robot", description="robot: submissions drive the robot on the scenarios; free: a free-standing "
+                             "fuzzy system graded at evaluation points (no scenarios)")
 
 
 class ScenarioEntry(Definition):
@@ -59,13 +72,25 @@ class ScenarioEntry(Definition):
 
 
 class Constraints(Definition):
-    """What a submission must be; a submission that breaks one scores 0 with the reason."""
+    """What a submission must be; a submission that breaks one scores 0 with the reason.
 
+    Robot exercises constrain what the binding reads and drives (``required_signals``,
+    ``required_commands``, ``modes``, ``terms`` keyed by signal or command); free exercises
+    constrain variables by name (``required_inputs``, ``required_outputs``, ``terms`` keyed by
+    variable name)."""
+
+    type: Literal["mamdani", "sugeno"] | None = Field(None, description="the inference type a submission must use "
+                                                                        "(default: either)")
+    required_inputs: list[str] = Field(default_factory=list, description="free: inputs a submission must have "
+                                                                         "(default: the starter's)")
+    required_outputs: list[str] = Field(default_factory=list, description="free: outputs a submission must have "
+                                                                          "(default: the starter's)")
     required_signals: list[Signal] = Field(default_factory=list, description="signals some input must read")
     required_commands: list[Command] = Field(default_factory=list, description="commands some output must drive")
     modes: dict[Command, Literal["command", "correction"]] = Field(
         default_factory=dict, description="command → the mode its output must use")
-    terms: dict[TermsKey, int] = Field(default_factory=dict, description="signal or command → exact number of terms")
+    terms: dict[str, int] = Field(default_factory=dict, description="robot: signal or command → exact number of "
+                                                                    "terms; free: variable name → number of terms")
     max_terms: int = Field(9, ge=1, le=50, description="most terms of any variable")
     max_rules: int = Field(60, ge=1, le=1000, description="most rules")
     max_inputs: int = Field(3, ge=1, le=7, description="most inputs")
@@ -76,12 +101,6 @@ class Constraints(Definition):
     max_resolution: int = Field(401, ge=11, le=20001, description="largest inference.resolution")
     max_lookup_refinement: int = Field(32, ge=1, le=64, description="largest inference.lookup_refinement")
     max_bytes: int = Field(262_144, ge=1024, le=16_777_216, description="largest submission file [bytes]")
-
-
-class _Item(Definition):
-    points: float = Field(gt=0, le=1000, description="points when the item passes")
-    text: str = Field("", description="what the student reads (default: generated from the item)")
-    hint: str = Field("", description="shown when the item fails: what to try")
 
 
 class _OnScenarios(_Item):
@@ -133,8 +152,11 @@ class Beats(_OnScenarios):
     factor: float = Field(1.0, gt=0)
 
 
-RubricItem = Annotated[Union[Validates, NoCoverageHoles, Coupled, MetricItem, Corridor, Beats],
-                       Field(discriminator="check")]
+#: rubric items scored on the submission's runs (the others need only its file).
+RUN_ITEMS = ("metric", "corridor", "beats")
+
+RubricItem = Annotated[Union[Validates, NoCoverageHoles, Coupled, MetricItem, Corridor, Beats, OutputAt,
+                             MatchesSolution, Monotone], Field(discriminator="check")]
 
 
 class Exercise(Definition):
@@ -143,14 +165,16 @@ class Exercise(Definition):
     file_kind: ClassVar[str] = "exercise"
 
     exercise: ExerciseInfo
-    scenarios: list[ScenarioEntry] = Field(min_length=1)
+    scenarios: list[ScenarioEntry] = Field(default_factory=list, description="robot exercises: at least one")
     constraints: Constraints = Field(default_factory=Constraints)
     rubric: list[RubricItem] = Field(min_length=1)
 
     @classmethod
     def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
-        """Scenario names are unique; rubric items name existing scenarios, metrics and controllers."""
-        return _rubric_problems(parts.get("scenarios") or [], parts.get("rubric") or [], source)
+        """Scenario names are unique; rubric items name existing scenarios, metrics and controllers;
+        a free exercise has no scenarios and no run items, a robot exercise at least one scenario."""
+        return (_rubric_problems(parts.get("scenarios") or [], parts.get("rubric") or [], source)
+                + _system_problems(parts, source))
 
 
 @dataclass
@@ -162,10 +186,18 @@ class LoadedExercise:
     source: str
     scenarios: dict[str, Any] = field(default_factory=dict)   # name → LoadedScenario
     starter: RuleBase | None = None
+    solution: RuleBase | None = None      # loaded when a matches_solution item needs it
+    points: dict[int, dict[str, Any]] = field(default_factory=dict)   # rubric index → input → values
+    references: dict[int, Any] = field(default_factory=dict)   # rubric index → the solution's values (grading)
 
     @property
     def name(self) -> str:
         return self.definition.exercise.name
+
+    @property
+    def free(self) -> bool:
+        """A free-standing system exercise (graded at points, no robot)."""
+        return self.definition.exercise.system == "free"
 
     def alias(self, scenario: str) -> str:
         """What a student reads for ``scenario``: its name, or "hidden scenario N".
@@ -238,10 +270,48 @@ def _rubric_problems(scenarios: list[ScenarioEntry | None], rubric: list[Any], s
     return problems
 
 
+_ROBOT_ONLY = ("required_signals", "required_commands", "modes")
+_FREE_ONLY = ("required_inputs", "required_outputs")
+
+
+def _system_problems(parts: dict[str, Any], source: str) -> list[Problem]:
+    """What does not fit the exercise's ``system``: scenarios, run items and robot constraints in
+    a free exercise; no scenario, or name constraints, in a robot exercise."""
+    info, c = parts.get("exercise"), parts.get("constraints")
+    if not known(info, "system"):
+        return []
+    free = info.system == "free"
+    out = []
+    if free:
+        out += [Problem(source, f"scenarios[{i}]", "a free exercise (exercise.system = \"free\") has no scenarios: its "
+                                                   "submissions are graded at evaluation points")
+                for i, _ in enumerate(parts.get("scenarios") or [])][:1]
+        out += [Problem(source, f"rubric[{i}].check", f"'{item.check}' scores robot runs; a free exercise is graded with "
+                                                      f"{', '.join(POINT_ITEMS)}, validates and no_coverage_holes")
+                for i, item in enumerate(parts.get("rubric") or []) if item is not None and item.check in (*RUN_ITEMS, "coupled")]
+    elif "scenarios" in parts and not parts.get("scenarios"):
+        out.append(Problem(source, "scenarios", "a robot exercise needs at least one [[scenarios]] entry (or set "
+                                                "exercise.system = \"free\" to grade a fuzzy system at points)"))
+    if c is not None and isinstance(c, Constraints):
+        for key in (_ROBOT_ONLY if free else _FREE_ONLY):
+            if getattr(c, key):
+                other = "free" if free else "robot"
+                out.append(Problem(source, f"constraints.{key}", f"applies only to {'robot' if free else 'free'} exercises; "
+                                                                 f"this one is a {other} exercise"))
+        if not free:
+            keys = (*SIGNALS, "v", "omega")
+            out += [Problem(source, f"constraints.terms.{k}", unknown_name("signal or command", k, keys))
+                    for k in c.terms if k not in keys]
+    return out
+
+
 def load_exercise(path: str | Path) -> LoadedExercise:
     """Load ``exercise.toml`` (or its folder): definition, scenarios and starter, all checked,
-    every problem at once (a scenario or starter is loaded whenever its own entry validated)."""
-    from workbench.fuzzy.definition import load as load_rulebase
+    every problem at once (a scenario or starter is loaded whenever its own entry validated);
+    for point items also the teacher solution and the points files they need."""
+    import warnings
+
+    from workbench.fuzzy.io import load as load_rulebase
 
     path = Path(path)
     if path.is_dir():
@@ -264,12 +334,17 @@ def load_exercise(path: str | Path) -> LoadedExercise:
     starter = None
     if known(info, "starter"):
         try:
-            starter = load_rulebase(path.parent / info.starter)
+            with warnings.catch_warnings():   # an old-form starter loads; `workbench check` shows the note
+                warnings.simplefilter("ignore")
+                starter = load_rulebase(path.parent / info.starter)
         except InputError as exc:
             problems += [Problem(source, "exercise.starter", f"the starter does not load: {p}") for p in exc.problems]
+    if loaded is not None:
+        loaded.scenarios, loaded.starter = scenarios, starter
+        if not problems:
+            problems += with_systems(loaded)
     if problems or loaded is None:
         raise InputError(problems)
-    loaded.scenarios, loaded.starter = scenarios, starter
     return loaded
 
 

@@ -1,9 +1,11 @@
 """``workbench diff A B``: what changed from rule base A to rule base B.
 
-Plain data first (:func:`diff_rulebases`): changed inference settings, variables and terms
-(added, removed, changed shape or parameters), rules matched by their if clauses (added,
-removed, changed conclusion or weight), and both control curves/surfaces on one grid with
-their difference. Then a Markdown summary (:func:`diff_markdown`) and, with an output
+Plain data first (:func:`diff_rulebases`): changed type and inference settings (operators,
+defuzzification), the robot binding (what each variable reads or drives, or "no binding" for a
+free-standing system), variables and terms (added, removed, changed shape or parameters;
+Sugeno constant and linear consequents included), rules matched by their if clauses with their
+hedges (added, removed, changed conclusion or weight), and both control curves/surfaces on one
+grid with their difference. Membership figures are drawn for membership terms only. Then a Markdown summary (:func:`diff_markdown`) and, with an output
 folder, the figures and an HTML page (:func:`write_diff`).
 """
 
@@ -17,7 +19,7 @@ import numpy as np
 
 from workbench.files import FileNames, write_atomic, write_text_atomic
 from workbench.fuzzy.definition import RuleBase
-from workbench.fuzzy.membership import sample, universe
+from workbench.fuzzy.membership import SHAPES, sample, universe
 
 
 @dataclass
@@ -52,10 +54,11 @@ class Diff:
     rules: list[RuleDiff] = field(default_factory=list)
     surfaces: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    binding: list[str] = field(default_factory=list)
 
     @property
     def same(self) -> bool:
-        return not (self.settings or self.rules or any(v.status != "same" for v in self.variables)
+        return not (self.settings or self.rules or self.binding or any(v.status != "same" for v in self.variables)
                     or any(s["max_abs"] > 0 for s in self.surfaces))
 
 
@@ -77,9 +80,6 @@ def variable_diff(kind: str, name: str, va: Any, vb: Any) -> VariableDiff:
     d = VariableDiff(kind, name, "same")
     if list(va.universe) != list(vb.universe):
         d.changes.append(f"universe [{va.universe[0]:g}, {va.universe[1]:g}] → [{vb.universe[0]:g}, {vb.universe[1]:g}]")
-    for attr in ("signal", "command", "mode"):
-        if getattr(va, attr, None) != getattr(vb, attr, None):
-            d.changes.append(f"{attr} {getattr(va, attr)} → {getattr(vb, attr)}")
     for t in dict.fromkeys([*va.terms, *vb.terms]):
         ta, tb = va.terms.get(t), vb.terms.get(t)
         if ta is None:
@@ -94,6 +94,46 @@ def variable_diff(kind: str, name: str, va: Any, vb: Any) -> VariableDiff:
     if d.changes:
         d.status = "changed"
     return d
+
+
+def binding_entries(rb: RuleBase) -> dict[str, str]:
+    """Variable name → how the robot binding connects it, in words ("" keys absent): from the
+    ``[binding]`` table, else the binding by names; empty for a system that does not bind.
+
+    Examples
+    --------
+    >>> from workbench.fuzzy.io import load
+    >>> binding_entries(load("rulebases/paper.toml"))["v"]
+    'drives v (command), default 0'
+    >>> binding_entries(load("rulebases/examples/tipping.toml"))
+    {}
+    """
+    from workbench.controllers.binding import bind
+    from workbench.errors import InputError
+
+    try:
+        b = bind(rb, "rulebase")
+    except InputError:
+        return {}
+    out = {n: f"reads {s}" for n, s in b.inputs.items()}
+    for n, ob in b.outputs.items():
+        out[n] = f"drives {ob.command} ({ob.mode})" + (f", default {ob.default:g}" if ob.default is not None else "")
+    return out
+
+
+def _binding_changes(a: RuleBase, b: RuleBase) -> list[str]:
+    """What changed in how the two systems bind to the robot, in words."""
+    ea, eb = binding_entries(a), binding_entries(b)
+    if not ea and not eb:
+        return []
+    if not ea or not eb:
+        return ["no binding → bound to the robot" if not ea else "bound to the robot → no binding (free-standing)"]
+    out = [f"{n}: {ea.get(n, 'not bound')} → {eb.get(n, 'not bound')}" for n in dict.fromkeys([*ea, *eb])
+           if ea.get(n) != eb.get(n)]
+    pa, pb = (rb.binding.get("no_rule_fired", "hold") if isinstance(rb.binding, dict) else "hold" for rb in (a, b))
+    if pa != pb:
+        out.append(f"no_rule_fired: {pa} → {pb}")
+    return out
 
 
 def _rules(rb: RuleBase) -> dict[tuple[Any, ...], tuple[str, str, float]]:
@@ -149,7 +189,9 @@ def diff_rulebases(a: RuleBase, b: RuleBase, labels: tuple[str, str] = ("A", "B"
     """Compare rule base ``a`` with ``b`` (see the module docstring)."""
     d = Diff(a, b, labels)
     ia, ib = a.inference.model_dump(by_alias=True), b.inference.model_dump(by_alias=True)
-    d.settings = [(k, ia[k], ib[k]) for k in ia if ia[k] != ib[k]]
+    ia["defuzzification"], ib["defuzzification"] = a.defuzzification, b.defuzzification
+    d.settings = ([("type", a.type, b.type)] if a.type != b.type else []) + [(k, ia[k], ib[k]) for k in ia if ia[k] != ib[k]]
+    d.binding = _binding_changes(a, b)
     for kind, ga, gb in (("input", a.inputs, b.inputs), ("output", a.outputs, b.outputs)):
         for name in dict.fromkeys([*ga, *gb]):
             d.variables.append(variable_diff(kind, name, ga.get(name), gb.get(name)))
@@ -174,6 +216,8 @@ def diff_markdown(d: Diff, figures: list[str] | None = None) -> str:
         lines += ["The two rule bases define the same controller.", ""]
     if d.settings:
         lines += ["## Inference settings", ""] + [f"- {k}: {va} → {vb}" for k, va, vb in d.settings] + [""]
+    if d.binding:
+        lines += ["## Robot binding", ""] + [f"- {c}" for c in d.binding] + [""]
     changed = [v for v in d.variables if v.status != "same"]
     if changed:
         lines += ["## Variables and terms", ""]
@@ -204,6 +248,10 @@ def _write_png(path: Path, data: bytes) -> None:
     write_atomic(path, lambda fh: fh.write(data), mode="wb")
 
 
+def _drawable(var: Any) -> bool:
+    return all(t.shape in SHAPES for t in var.terms.values())
+
+
 def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
     """Write the membership overlays, the curve/surface differences, ``diff.md`` and ``diff.html``
     into ``out``; returns the Markdown and the paths."""
@@ -219,6 +267,8 @@ def write_diff(d: Diff, out: Path) -> tuple[str, list[Path]]:
         group_a = d.a.inputs if v.kind == "input" else d.a.outputs
         group_b = d.b.inputs if v.kind == "input" else d.b.outputs
         va, vb = group_a[v.name], group_b[v.name]
+        if not _drawable(va) or not _drawable(vb):
+            continue   # Sugeno consequents (constant / linear) have no membership curve; the rules and curves show them
         xa = universe(va.universe[0], va.universe[1], d.a.inference.resolution)
         xb = universe(vb.universe[0], vb.universe[1], d.b.inference.resolution)
         fig = figure_overlay(v.name, vb.unit, xa, {t: sample(s.shape, s.params, xa) for t, s in va.terms.items()},

@@ -4,67 +4,15 @@ measured value and the threshold. Hidden scenarios keep only passed/failed."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 from workbench.exercise import Beats, Corridor, Coupled, LoadedExercise, MetricItem, NoCoverageHoles, Validates
+from workbench.grading.lines import ItemResult, Line, bound_text, fmt
 from workbench.grading.measures import UNITS, WORDS, measure
+from workbench.grading.points import POINT_CHECKS
 from workbench.grading.submission import Submission
 
-
-@dataclass
-class Line:
-    """One scenario of one item: what was measured against what was required."""
-
-    scenario: str           # what the student reads: the name, or "hidden scenario N"
-    passed: bool
-    measured: str = ""      # "" for hidden scenarios
-    required: str = ""      # "" for hidden scenarios
-    value: float = math.nan  # the measured number (written only to the teacher's file for hidden scenarios)
-    name: str = ""           # the scenario's real name (teacher's file only)
-    threshold: str = ""      # the requirement (teacher's file only)
-
-
-@dataclass
-class ItemResult:
-    """One rubric item of one submission."""
-
-    text: str
-    points: float
-    earned: float
-    hint: str = ""
-    lines: list[Line] = field(default_factory=list)
-
-    @property
-    def passed(self) -> bool:
-        return self.earned > 0 or self.points == 0
-
-
-def fmt(value: float, unit: str) -> str:
-    """A measured value with its unit.
-
-    Examples
-    --------
-    >>> fmt(0.0123456, "m"), fmt(float("nan"), "s")
-    ('0.01235 m', 'not measurable')
-    """
-    if not math.isfinite(value):
-        return "not measurable"
-    unit = "" if unit == "1" else f" {unit}"
-    return f"{value:.4g}{unit}"
-
-
-def bound_text(low: float | None, high: float | None, unit: str) -> str:
-    """The threshold of a metric item.
-
-    Examples
-    --------
-    >>> bound_text(None, 0.03, "m"), bound_text(1.0, 2.0, "s")
-    ('≤ 0.03 m', 'between 1 s and 2 s')
-    """
-    if low is not None and high is not None:
-        return f"between {fmt(low, unit)} and {fmt(high, unit)}"
-    return f"≤ {fmt(high, unit)}" if high is not None else f"≥ {fmt(low, unit)}"  # type: ignore[arg-type]
+__all__ = ["CHECKS", "ItemResult", "Line", "Run", "bound_text", "describe", "fmt", "score", "score_item"]
 
 
 Run = Mapping[str, Any]   # {"ok": bool, "error": str, "columns": dict, "ts": float, "band": float}
@@ -147,7 +95,9 @@ CHECKS: dict[str, tuple[Callable[[Any], str], Callable[..., tuple[list[Line], bo
 
 def describe(item: Any) -> str:
     """The item's text, or one generated from its keys."""
-    return str(item.text) if item.text else CHECKS[item.check][0](item)
+    if item.text:
+        return str(item.text)
+    return (POINT_CHECKS[item.check][0] if item.check in POINT_CHECKS else CHECKS[item.check][0])(item)
 
 
 def _line(ex: LoadedExercise, scenario: str, passed: bool, measured: str, required: str, value: float) -> Line:
@@ -161,6 +111,11 @@ def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str
     """Score ``item`` for ``sub`` from its runs (scenario → run) and the baseline runs
     ((controller, scenario) → run)."""
     res = ItemResult(describe(item), item.points, 0.0, item.hint)
+    if item.check in POINT_CHECKS:
+        if sub.valid:
+            res.lines, passed = POINT_CHECKS[item.check][1](item, ex, sub)
+            res.earned = item.points if passed else 0.0
+        return res
     _, on_file, on_run = CHECKS[item.check]
     if on_file is not None:
         res.lines, passed = on_file(item, sub)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from workbench.errors import InputError, Problem
-from workbench.exercise import Constraints, LoadedExercise
+from workbench.exercise import POINT_ITEMS, Constraints, LoadedExercise
 from workbench.files import FileRefused, decode_text, read_user_file, sha256_text, slug  # noqa: F401 (slug: for feedback)
 from workbench.fuzzy.definition import RuleBase
 
@@ -161,12 +161,16 @@ def _read(sub: Submission, max_bytes: int) -> str | None:
 
 
 def _parse(sub: Submission, text: str) -> RuleBase | None:
-    from workbench.fuzzy.checks import semantic_problems
-    from workbench.fuzzy.definition import loads
-    from workbench.fuzzy.fis import loads_fis
+    import warnings
+
+    from workbench.fuzzy.checks import warnings_of
+    from workbench.fuzzy.io import loads
+    from workbench.fuzzy.legacy import LegacyFormWarning
 
     try:
-        rb = loads_fis(text, sub.id) if sub.path.suffix.lower() == ".fis" else loads(text, sub.id)
+        with warnings.catch_warnings(record=True) as noted:   # the old form loads, with its note as a warning
+            warnings.simplefilter("always", LegacyFormWarning)
+            rb = loads(text, sub.id, sub.path.suffix.lower())
     except InputError as exc:
         sub.refuse("invalid", f"does not validate ({len(exc.problems)} problem(s) below); fix them, then "
                               f"check with `workbench check {sub.path.name}`", exc.problems)
@@ -178,7 +182,8 @@ def _parse(sub: Submission, text: str) -> RuleBase | None:
     except (OverflowError, ValueError, TypeError) as exc:  # reported, never swallowed
         sub.refuse("invalid", "cannot be read as a rule base", [Problem(sub.id, "", f"{type(exc).__name__}: {exc}")])
         return None
-    sub.warnings = [p for p in semantic_problems(rb, sub.id) if p.severity == "warning"]
+    sub.warnings = [Problem(sub.id, "", str(w.message), "warning") for w in noted
+                    if issubclass(w.category, LegacyFormWarning)] + warnings_of(rb, sub.id)
     return rb
 
 
@@ -187,64 +192,123 @@ def _rule_set(rb: RuleBase) -> list[tuple[Any, ...]]:
                   for r in rb.rules)
 
 
-def constraint_problems(rb: RuleBase, c: Constraints, starter: RuleBase | None, source: str) -> list[Problem]:
-    """Every way ``rb`` breaks the constraints ``c``, located in ``source``."""
+def _robot_problems(rb: RuleBase, c: Constraints, source: str) -> tuple[list[Problem], dict[str, str]]:
+    """A robot exercise's constraints on what the binding reads and drives; and the key
+    (signal or command) of each bound variable, for ``terms``."""
+    from workbench.controllers.binding import bind
+
+    try:
+        binding = bind(rb, source)
+    except InputError as exc:
+        return exc.problems, {}
     out: list[Problem] = []
-    signals = {v.signal: n for n, v in rb.inputs.items()}
-    commands = {v.command: n for n, v in rb.outputs.items()}
+    signals = {s: n for n, s in binding.inputs.items()}
+    commands = {ob.command: n for n, ob in binding.outputs.items()}
     for s in c.required_signals:
         if s not in signals:
-            out.append(Problem(source, "inputs", f"needs an input reading the signal '{s}'"))
+            out.append(Problem(source, "binding.inputs", f"needs an input reading the signal '{s}'"))
     for cmd in c.required_commands:
         if cmd not in commands:
-            out.append(Problem(source, "outputs", f"needs an output driving the command '{cmd}'"))
+            out.append(Problem(source, "binding.outputs", f"needs an output driving the command '{cmd}'"))
     for cmd, mode in c.modes.items():
-        if cmd in commands and rb.outputs[commands[cmd]].mode != mode:
-            out.append(Problem(source, f"outputs.{commands[cmd]}.mode", f"must be '{mode}' in this exercise"))
+        if cmd in commands and binding.outputs[commands[cmd]].mode != mode:
+            out.append(Problem(source, f"binding.outputs.{commands[cmd]}.mode", f"must be '{mode}' in this exercise"))
+    return out, {**{n: s for s, n in signals.items()}, **{n: cmd for cmd, n in commands.items()}}
+
+
+def _name_problems(rb: RuleBase, ex: LoadedExercise, source: str) -> list[Problem]:
+    """A free exercise (or one with point items): the inputs are exactly those the exercise
+    evaluates at, and every output it asks for or scores is there."""
+    c, starter = ex.definition.constraints, ex.starter
+    if starter is None:
+        return []
+    inputs = c.required_inputs or list(starter.inputs)
+    outputs = list(dict.fromkeys([*(c.required_outputs or (starter.outputs if ex.free else [])),
+                                  *(i.output for i in ex.definition.rubric if getattr(i, "output", None))]))
+    out = [Problem(source, "inputs", f"needs an input named '{n}' (this exercise evaluates at points of "
+                                     f"{', '.join(inputs)})") for n in inputs if n not in rb.inputs]
+    if any(i.check in POINT_ITEMS for i in ex.definition.rubric):
+        out += [Problem(source, f"inputs.{n}", f"is not an input of this exercise: its points give values for "
+                                               f"{', '.join(inputs)} only; rename or remove it")
+                for n in rb.inputs if n not in inputs]
+    out += [Problem(source, "outputs", f"needs an output named '{n}'") for n in outputs if n not in rb.outputs]
+    return out
+
+
+def constraint_problems(rb: RuleBase, c: Constraints, starter: RuleBase | None, source: str,
+                        exercise: LoadedExercise | None = None) -> list[Problem]:
+    """Every way ``rb`` breaks the constraints ``c`` of ``exercise``, located in ``source``: by
+    binding in a robot exercise, by variable name in a free one (see :class:`Constraints`)."""
+    out: list[Problem] = []
+    free = exercise is not None and exercise.free
+    if c.type is not None and rb.type != c.type:
+        out.append(Problem(source, "type", f"is '{rb.type}'; this exercise asks for a {c.type.capitalize()} system"
+                                           + (" (fuzzy output terms, not constant or linear ones)" if c.type == "mamdani" else "")))
+    keys: dict[str, str] = {}
+    if not free:
+        found, keys = _robot_problems(rb, c, source)
+        out += found
+    else:
+        keys = {n: n for n in (*rb.inputs, *rb.outputs)}
+    if exercise is not None and (free or any(i.check in POINT_ITEMS for i in exercise.definition.rubric)):
+        out += _name_problems(rb, exercise, source)
     if len(rb.inputs) > c.max_inputs:
         out.append(Problem(source, "inputs", f"{len(rb.inputs)} inputs; this exercise allows at most {c.max_inputs}"))
     if len(rb.rules) > c.max_rules:
         out.append(Problem(source, "rules", f"{len(rb.rules)} rules; this exercise allows at most {c.max_rules}"))
+    consequents = ("constant", "linear")
     for kind, group in (("inputs", rb.inputs), ("outputs", rb.outputs)):
         for name, var in group.items():
-            key = var.signal if kind == "inputs" else var.command  # type: ignore[union-attr]
+            key = keys.get(name)
             if key in c.terms and len(var.terms) != c.terms[key]:
                 out.append(Problem(source, f"{kind}.{name}.terms", f"has {len(var.terms)} terms; this exercise asks "
                                                                  f"for exactly {c.terms[key]}"))
             elif len(var.terms) > c.max_terms:
                 out.append(Problem(source, f"{kind}.{name}.terms", f"has {len(var.terms)} terms; at most {c.max_terms}"))
             for tname, t in var.terms.items():
-                if t.shape not in c.allowed_shapes:
+                if t.shape not in c.allowed_shapes and t.shape not in consequents:
                     out.append(Problem(source, f"{kind}.{name}.terms.{tname}.shape",
                                        f"'{t.shape}' is not allowed here; use one of {', '.join(c.allowed_shapes)}"))
     inf = rb.inference
     if inf.resolution > c.max_resolution:
         out.append(Problem(source, "inference.resolution", f"{inf.resolution} is above this exercise's {c.max_resolution}"))
+    for kind, group in (("inputs", rb.inputs), ("outputs", rb.outputs)):
+        out += [Problem(source, f"{kind}.{name}.resolution", f"{var.resolution} is above this exercise's {c.max_resolution}")
+                for name, var in group.items() if var.resolution is not None and var.resolution > c.max_resolution]
     if inf.lookup_refinement > c.max_lookup_refinement:
         out.append(Problem(source, "inference.lookup_refinement",
                            f"{inf.lookup_refinement} is above this exercise's {c.max_lookup_refinement}"))
     if starter is not None:
-        from workbench.grading.diff import variable_diff
+        out += _locked_problems(rb, c, starter, source)
+    return out
 
-        mine = {**rb.inputs, **rb.outputs}
-        theirs = {**starter.inputs, **starter.outputs}
-        for name in c.locked_variables:
-            kind = "inputs" if name in starter.inputs else "outputs"
-            if name not in mine:
-                out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: keep it as in the starter"))
-            else:
-                changes = variable_diff(kind, name, theirs[name], mine[name]).changes
-                if changes:
-                    out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise and must stay as in the "
-                                                                 f"starter; changed: {'; '.join(changes)}"))
-        if c.locked_rules and _rule_set(rb) != _rule_set(starter):
-            out.append(Problem(source, "rules", "the rules are locked in this exercise: keep them as in the starter"))
+
+def _locked_problems(rb: RuleBase, c: Constraints, starter: RuleBase, source: str) -> list[Problem]:
+    from workbench.grading.diff import binding_entries, variable_diff
+
+    out = []
+    mine = {**rb.inputs, **rb.outputs}
+    theirs = {**starter.inputs, **starter.outputs}
+    for name in c.locked_variables:
+        kind = "inputs" if name in starter.inputs else "outputs"
+        if name not in mine:
+            out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise: keep it as in the starter"))
+        else:
+            changes = variable_diff(kind, name, theirs[name], mine[name]).changes
+            bound_a, bound_b = binding_entries(starter).get(name), binding_entries(rb).get(name)
+            if bound_a != bound_b:
+                changes.append(f"binding {bound_a or 'none'} → {bound_b or 'none'}")
+            if changes:
+                out.append(Problem(source, f"{kind}.{name}", "is locked in this exercise and must stay as in the "
+                                                             f"starter; changed: {'; '.join(changes)}"))
+    if c.locked_rules and _rule_set(rb) != _rule_set(starter):
+        out.append(Problem(source, "rules", "the rules are locked in this exercise: keep them as in the starter"))
     return out
 
 
 def read_submission(sid: str, path: Path, exercise: LoadedExercise) -> Submission:
     """Read, parse and validate one submission; never raises for anything in the file."""
-    from workbench.fuzzy.definition import dumps
+    from workbench.fuzzy.io import dumps
 
     c = exercise.definition.constraints
     sub = Submission(sid, path)
@@ -254,7 +318,7 @@ def read_submission(sid: str, path: Path, exercise: LoadedExercise) -> Submissio
     rb = _parse(sub, text)
     if rb is None:
         return sub
-    problems = constraint_problems(rb, c, exercise.starter, sid)
+    problems = constraint_problems(rb, c, exercise.starter, sid, exercise)
     if problems:
         sub.refuse("constraints", f"validates but breaks {len(problems)} rule(s) of this exercise (below)", problems)
         return sub
