@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import run_cli
-from workbench.fuzzy.definition import load, loads
+from workbench.fuzzy.io import load, loads
 from workbench.grading.diff import diff_markdown, diff_rulebases
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -116,7 +116,7 @@ def test_every_exercise_ships_its_starter_and_solution_as_rule_bases():
 
 @pytest.mark.parametrize("path", RULEBASES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_shipped_exercise_rulebases_round_trip(path):
-    from workbench.fuzzy.definition import dumps, load, loads
+    from workbench.fuzzy.io import dumps, load, loads
 
     rb = load(path)
     assert loads(dumps(rb), "again") == rb
@@ -126,7 +126,8 @@ def test_every_rubric_check_has_a_scorer():
     import typing
 
     from workbench.exercise import RubricItem
+    from workbench.grading.points import POINT_CHECKS
     from workbench.grading.rubric import CHECKS
 
     kinds = {typing.get_args(m.model_fields["check"].annotation)[0] for m in typing.get_args(typing.get_args(RubricItem)[0])}
-    assert kinds == set(CHECKS)
+    assert kinds == set(CHECKS) | set(POINT_CHECKS) and not set(CHECKS) & set(POINT_CHECKS)

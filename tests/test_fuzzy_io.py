@@ -14,7 +14,8 @@ from workbench.fuzzy.io import dumps, load, loads, migrate, migrate_text, rewrit
 from workbench.fuzzy.legacy import LegacyFormWarning
 
 OLD = (ROOT / "tests" / "data" / "fuzzy" / "operators.toml").read_text()
-EXERCISE_STARTERS = sorted((ROOT / "exercises").glob("*/starter.toml"))
+# the shipped exercises before they were migrated (exercises/ now holds the new form)
+EXERCISE_STARTERS = sorted((ROOT / "tests" / "data" / "fuzzy" / "old_form").glob("*.toml"))
 
 
 def comments(text: str) -> list[str]:
@@ -31,10 +32,10 @@ def test_old_form_loads_with_one_note_and_the_same_meaning(tmp_path: Path) -> No
     assert len(notes) == 1 and "workbench migrate" in str(notes[0].message) and "\n" not in str(notes[0].message)
     assert rb.binding == {"inputs": {"e1": "e1", "e3": "e3"}, "outputs": {"u": {"command": "omega", "default": 0.0}},
                           "no_rule_fired": "hold"}
-    assert rb.inputs["e1"].signal == "e1" and rb.outputs["u"].command == "omega"   # the deprecated view
+    assert not hasattr(rb.inputs["e1"], "signal") and not hasattr(rb.outputs["u"], "command")   # the shims are gone
 
 
-@pytest.mark.parametrize("path", EXERCISE_STARTERS, ids=[p.parent.name for p in EXERCISE_STARTERS])
+@pytest.mark.parametrize("path", EXERCISE_STARTERS, ids=[p.stem for p in EXERCISE_STARTERS])
 def test_migrate_keeps_every_comment_and_the_system(path: Path, tmp_path: Path) -> None:
     text = path.read_text()
     new, changed = migrate_text(text, str(path))

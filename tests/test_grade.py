@@ -27,7 +27,7 @@ def graded(tmp_path_factory):
     """A folder with a valid, an invalid, an empty and a binary file, graded once."""
     folder = tmp_path_factory.mktemp("class")
     (folder / "valid.toml").write_text(SOLUTION.read_text(), encoding="utf-8")
-    (folder / "invalid.toml").write_text(STARTER.read_text().replace('signal = "range_error"', 'signal = "range_eror"')
+    (folder / "invalid.toml").write_text(STARTER.read_text().replace('range_error = "range_error"', 'range_error = "range_eror"')
                                          .replace('params = [0.0, 0.03, 0.06]', 'params = [0.06, 0.03, 0.0]'),
                                          encoding="utf-8")
     (folder / "empty.toml").write_bytes(b"")
@@ -60,7 +60,7 @@ def test_invalid_feedback_lists_every_located_problem(graded):
     result, out = graded
     md = (out / "submissions" / "invalid.toml" / "feedback.md").read_text(encoding="utf-8")
     assert "Not graded: what to fix first" in md
-    assert "invalid.toml: inputs.range_error.signal: must be one of" in md and "got 'range_eror'" in md
+    assert "invalid.toml: binding.inputs.range_error: must be one of" in md and "got 'range_eror'" in md
     assert "invalid.toml: inputs.range_error.terms.VN: trimf parameters [a, b, c] must be in non-decreasing order" in md
     assert "workbench check invalid.toml" in md
 
@@ -165,7 +165,7 @@ def test_links_are_not_followed_outside_the_submission(tmp_path):
 
 
 def test_fis_submission_graded_like_toml(tmp_path):
-    from workbench.fuzzy.definition import load
+    from workbench.fuzzy.io import load
     from workbench.fuzzy.fis import dumps_fis
 
     (tmp_path / "sol.fis").write_text(dumps_fis(load(SOLUTION)), encoding="utf-8")

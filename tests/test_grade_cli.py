@@ -60,4 +60,4 @@ def test_folder_without_rule_files_exit_2(tmp_path):
 def test_check_accepts_every_shipped_exercise():
     r = run_cli("check", *[str(p.relative_to(ROOT)) for p in sorted((ROOT / "exercises").glob("*/exercise.toml"))])
     assert r.returncode == 0, r.stderr
-    assert r.stdout.count("(exercise)") == 4
+    assert r.stdout.count("(exercise)") == 5   # four robot exercises and the free tipping exercise

@@ -405,7 +405,7 @@ BOM = "\ufeff"
 
 def test_utf8_files_with_a_bom_are_accepted_everywhere(tmp_path):
     """Original: `line 1, column 1: Invalid statement` (and grade scored such files 0)."""
-    from workbench.fuzzy.definition import dumps, load
+    from workbench.fuzzy.io import dumps, load
     from workbench.fuzzy.fis import dumps_fis
 
     (tmp_path / "s.toml").write_text(BOM + MINIMAL, encoding="utf-8")

@@ -151,7 +151,7 @@ def test_a_failed_run_fails_every_item_on_that_scenario(tmp_path, exercise):
 
 
 def test_an_invalid_submission_earns_nothing(tmp_path, exercise):
-    sub = submission(tmp_path, exercise, SOLUTION.replace('signal = "range_error"', 'signal = "range_eror"'))
+    sub = submission(tmp_path, exercise, SOLUTION.replace('range_error = "range_error"', 'range_error = "range_eror"'))
     assert not sub.valid
     items = score(exercise, sub, RUNS, BASELINE)
     assert earned(items) == [0] * 10 and [i.points for i in items] == [1, 2, 4, 8, 16, 32, 64, 128, 256, 512]

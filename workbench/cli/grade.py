@@ -65,7 +65,7 @@ def grade(exercise: Path, submissions: tuple[Path, ...], out: Path | None, worke
 def diff(a: Path, b: Path, out: Path | None) -> None:
     """Show what changed from rule base A to rule base B: terms, rules, memberships, control surfaces."""
     from workbench.files import check_writable_dir
-    from workbench.fuzzy.definition import load
+    from workbench.fuzzy.io import load
     from workbench.grading.diff import diff_markdown, diff_rulebases
 
     rb_a, rb_b = load(a), load(b)

@@ -30,12 +30,6 @@ SCAN_WORK = 20_000_000
 SHOWN = 5
 
 
-def semantic_problems(rb: RuleBase, source: str) -> list[Problem]:
-    """The warnings of ``rb`` (the first form of this function also returned errors; a validated
-    rule base has none). Kept for callers written against it."""
-    return warnings_of(rb, source)
-
-
 def warnings_of(rb: RuleBase, source: str) -> list[Problem]:
     """Every warning of ``rb``, located in ``source``, repeated kinds summarised."""
     groups: dict[str, list[Problem]] = {}
@@ -134,4 +128,4 @@ def _coverage_holes(rb: RuleBase, source: str) -> Iterable[tuple[str, Problem]]:
                                                          f"grid points, within {box}{coarse}", "warning")
 
 
-__all__ = ["HOLE_SCAN_POINTS", "semantic_problems", "warnings_of"]
+__all__ = ["HOLE_SCAN_POINTS", "warnings_of"]

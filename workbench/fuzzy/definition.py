@@ -26,10 +26,10 @@ import unicodedata
 from typing import Annotated, Any, ClassVar, Iterable, Literal, Mapping
 
 import numpy as np
-from pydantic import AfterValidator, Field, PrivateAttr, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import AfterValidator, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from workbench.errors import InputError, Problem, did_you_mean
-from workbench.files import Definition, one_of, parse_toml, validate
+from workbench.files import Definition, one_of, validate
 import workbench.fuzzy.legacy as legacy
 from workbench.fuzzy.hedges import HEDGES, Clause, parse_clause
 from workbench.fuzzy.membership import SHAPES, param_problem, sample, universe
@@ -44,10 +44,6 @@ MAX_INPUTS = 32
 MIN_RESOLUTION, MAX_RESOLUTION = 11, 20_001
 #: Sugeno consequents (MATLAB's ``constant`` and ``linear`` output functions).
 CONSEQUENTS = ("constant", "linear")
-#: Deprecated re-exports for modules written against the first form (exercise.py); the robot's
-#: vocabulary now lives in :mod:`workbench.controllers.binding`.
-SIGNALS = legacy.LEGACY_SIGNALS
-Signal = legacy.LegacySignal
 
 
 def name_problem(text: str) -> str:
@@ -119,7 +115,6 @@ class Variable(Definition):
                                    description="points of this variable's sampled universe "
                                                "(default: inference.resolution)")
     terms: dict[Name, Term] = Field(min_length=1, max_length=MAX_TERMS, description="term name → shape")
-    _bound: dict[str, Any] = PrivateAttr(default_factory=dict)
 
     @field_validator("universe")
     @classmethod
@@ -127,27 +122,6 @@ class Variable(Definition):
         if not v[0] < v[1]:
             raise ValueError(f"universe min must be < max, got [{v[0]:g}, {v[1]:g}]")
         return v
-
-    # -- deprecated: the first form's binding keys, read from the rule base's [binding] --------
-    @property
-    def signal(self) -> str | None:
-        """Deprecated (use :mod:`workbench.controllers.binding`): the controller signal bound to this input."""
-        return self._bound.get("signal")
-
-    @property
-    def command(self) -> str | None:
-        """Deprecated: the command bound to this output."""
-        return self._bound.get("command")
-
-    @property
-    def mode(self) -> str | None:
-        """Deprecated: the mode of this output's binding."""
-        return self._bound.get("mode")
-
-    @property
-    def default(self) -> float | None:
-        """Deprecated: the no-rule-fired default of this output's binding."""
-        return self._bound.get("default")
 
 
 class Input(Variable):
@@ -211,20 +185,6 @@ class RuleBase(Definition):
             if problems:
                 raise ValueError("; ".join(f"{where}: {msg}" for where, msg in problems))
         return self
-
-    def model_post_init(self, __context: Any) -> None:
-        # deprecated binding keys of the first form, readable on the variables (see Variable.signal)
-        if not isinstance(self.inputs, dict) or not isinstance(self.outputs, dict):
-            return   # a partial system (only the parts that validated, workbench.validation): nothing to bind
-        bound = legacy.variable_binding(self.binding, list(self.inputs), list(self.outputs))
-        for name, var in list(self.inputs.items()):
-            if bound.get(name):
-                self.inputs[name] = copy = var.model_copy()
-                copy._bound = bound[name]
-        for name, out in list(self.outputs.items()):
-            if bound.get(name):
-                self.outputs[name] = ocopy = out.model_copy()
-                ocopy._bound = bound[name]
 
     def label(self, index: int) -> str:
         """Deterministic label of rule ``index`` (0-based): its own or ``rule_<index+1>``."""
@@ -398,8 +358,6 @@ def to_data(rb: RuleBase) -> dict[str, Any]:
     return rb.model_dump(by_alias=True, exclude_none=True)
 
 
-# -- deprecated entry points of the first form, for modules not yet moved to workbench.fuzzy.io --
-
 def from_any_form(data: Any, source: str, cls: type[RuleBase] = RuleBase) -> tuple[RuleBase, bool]:
     """:func:`from_data` for data in either form: the rule base, and whether it was the old form
     (see :mod:`~workbench.fuzzy.legacy`). Problems of the moved keys come with all the others."""
@@ -413,25 +371,6 @@ def from_any_form(data: Any, source: str, cls: type[RuleBase] = RuleBase) -> tup
     if problems:
         raise InputError(problems)
     return rb, True
-
-
-def loads(text: str, source: str = "rulebase") -> RuleBase:
-    """Deprecated: use :func:`workbench.fuzzy.io.loads`. TOML text (either form) as a rule base."""
-    return from_any_form(parse_toml(text, source), source)[0]
-
-
-def load(path: Any) -> RuleBase:
-    """Deprecated: use :func:`workbench.fuzzy.io.load`. A TOML rule-base file (either form)."""
-    from workbench.files import read_toml
-
-    return from_any_form(read_toml(path), str(path))[0]
-
-
-def dumps(rb: RuleBase) -> str:
-    """Deprecated: use :func:`workbench.fuzzy.io.dumps`. The rule base as TOML text (today's form)."""
-    import tomli_w
-
-    return tomli_w.dumps(to_data(rb))
 
 
 __all__ = ["CONSEQUENTS", "Inference", "Input", "MAX_RESOLUTION", "MAX_RULES", "Output", "Rule", "RuleBase", "Term",

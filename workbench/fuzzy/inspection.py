@@ -32,10 +32,16 @@ FEW_POINTS = 256
 
 def variable_rows(rb: RuleBase) -> list[tuple[str, str, str, str, str, str]]:
     """(kind, name, binding, universe, term, shape+params) per term, for the terminal table."""
+    from workbench.fuzzy.legacy import by_name
+
+    binding = rb.binding if isinstance(rb.binding, dict) else (by_name(list(rb.inputs), list(rb.outputs)) or {})
+    ins, outs = (binding.get(k) if isinstance(binding.get(k), dict) else {} for k in ("inputs", "outputs"))
     rows = []
     for kind, group in (("input", rb.inputs), ("output", rb.outputs)):
         for name, var in group.items():
-            bind = (var.signal or "") if kind == "input" else (f"{var.command} ({var.mode})" if var.command else "")
+            entry = outs.get(name) if kind == "output" else None
+            bind = str(ins.get(name, "")) if kind == "input" else (
+                f"{entry.get('command')} ({entry.get('mode', 'command')})" if isinstance(entry, dict) else "")
             span = f"[{var.universe[0]:g}, {var.universe[1]:g}] {var.unit}".strip()
             for tname, t in var.terms.items():
                 rows.append((kind, name, bind, span, tname, f"{t.shape} {[float(p) for p in t.params]}"))

@@ -139,22 +139,3 @@ def by_name(inputs: list[str], outputs: list[str]) -> dict[str, Any] | None:
         return None
     return {"inputs": {n: n for n in inputs},
             "outputs": {n: {"command": BY_NAME_OUTPUTS[n][0], "mode": BY_NAME_OUTPUTS[n][1]} for n in outputs}}
-
-
-def variable_binding(binding: Any, inputs: list[str], outputs: list[str]) -> dict[str, dict[str, Any]]:
-    """Deprecated view for code written against the first form: per variable, the binding keys it
-    carried then (``signal``; ``command``, ``mode``, ``default``), read from a ``[binding]`` table
-    (or from the names, see :func:`by_name`). Unreadable entries are left out: the binding is
-    validated where it is used."""
-    if not isinstance(binding, dict):
-        binding = by_name(inputs, outputs) or {}
-    out: dict[str, dict[str, Any]] = {}
-    ins, outs = binding.get("inputs"), binding.get("outputs")
-    for name in inputs:
-        if isinstance(ins, dict) and isinstance(ins.get(name), str):
-            out[name] = {"signal": ins[name]}
-    for name in outputs:
-        entry = outs.get(name) if isinstance(outs, dict) else None
-        if isinstance(entry, dict):
-            out[name] = {"mode": "command", **{k: entry[k] for k in OUTPUT_KEYS if k in entry}}
-    return out

@@ -14,6 +14,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from workbench.grading.output import GradeOutput
 from workbench.files import slug
 
@@ -84,13 +86,77 @@ def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
         lines += ["", "## What to try", ""] + [f"- {_cell(i.text)}: {i.hint}" for i in hints]
     if sub.warnings:
         lines += ["", "## Warnings (they do not cost points by themselves)", ""] + [f"- {_code(str(w))}" for w in sub.warnings]
-    if figures:
+    paths = [(n, f) for n, f in figures if not n.startswith("system:")]
+    if paths:
         lines += ["", "## How your robot drove", ""]
-        lines += [f"![path on {name}]({path})" for name, path in figures]
+        lines += [f"![path on {name}]({path})" for name, path in paths]
+    lines += system_markdown(g, ex, [(n[len("system:"):], f) for n, f in figures if n.startswith("system:")])
     hidden = sum(s.hidden for s in ex.definition.scenarios)
     if hidden:
         lines += ["", f"The exercise also runs {hidden} hidden scenario(s); you see only whether each one passed."]
     return "\n".join(lines) + "\n"
+
+
+# -- the fuzzy system's own section (free exercises and point items) ----------------------------
+#    The hook for viewers: :func:`system_section` returns the section's figures and
+#    :func:`system_markdown` its text; a richer rule/surface viewer replaces these two alone.
+
+def _marks(g: Any, ex: Any, output: str, inputs: tuple[str, ...]) -> list[tuple[tuple[float, ...], bool]]:
+    """The output_at points of ``output`` that lie on the drawn inputs, with passed/failed."""
+    marks = []
+    for item, res in zip(ex.definition.rubric, g.items):
+        if getattr(item, "check", "") != "output_at" or item.output != output:
+            continue
+        for point, line in zip(item.points_list(), res.lines):
+            if all(n in point for n in inputs):
+                marks.append((tuple(point[n] for n in inputs), line.passed))
+    return marks
+
+
+def system_section(g: Any, ex: Any, points: int = 41) -> dict[str, tuple[str, bytes]]:
+    """The figures of a valid submission's fuzzy system for its feedback page: per output of one
+    or two inputs, its control curve or surface with the rubric's points marked; as
+    ``{file name: (output, PNG bytes)}``. Drawn for free exercises and exercises with point items."""
+    from workbench.exercise_points import POINT_ITEMS
+    from workbench.files import FileNames
+    from workbench.fuzzy.engines import make_engine
+    from workbench.report.grade_plots import figure_points_surface, png_bytes
+
+    rb = g.submission.rulebase
+    if rb is None or not (ex.free or any(i.check in POINT_ITEMS for i in ex.definition.rubric)):
+        return {}
+    engine = make_engine(rb, "exact", g.submission.id)
+    names = FileNames()
+    out: dict[str, tuple[str, bytes]] = {}
+    inputs = tuple(rb.inputs)
+    if len(inputs) > 2:
+        return {}
+    axes = [np.linspace(rb.inputs[n].universe[0], rb.inputs[n].universe[1], points) for n in inputs]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    values = engine.evaluate({n: m.ravel() for n, m in zip(inputs, mesh)})
+    units = {n: v.unit for n, v in {**rb.inputs, **rb.outputs}.items()}
+    for output, z in values.items():
+        fig = figure_points_surface(output, inputs, axes, np.asarray(z, dtype=float).reshape(mesh[0].shape),
+                                    _marks(g, ex, output, inputs), units)
+        out[f"{names('surface', output)}.png"] = (output, png_bytes(fig))
+    return out
+
+
+def system_markdown(g: Any, ex: Any, drawn: list[tuple[str, str]]) -> list[str]:
+    """The text of the system's section: what each figure shows (``drawn``: output, file)."""
+    rb = g.submission.rulebase
+    if rb is None or not drawn and not ex.free:
+        return []
+    lines = ["", "## Your fuzzy system", ""]
+    kind = "Sugeno" if rb.type == "sugeno" else "Mamdani"
+    lines.append(f"A {kind} system with inputs {', '.join(rb.inputs)} and output(s) {', '.join(rb.outputs)}, "
+                 f"{len(rb.rules)} rule(s). The rubric table above gives your output at each point it checks against "
+                 "what was required; re-evaluate any of them with `workbench eval FILE name=value ...`.")
+    if not drawn and len(rb.inputs) > 2:
+        lines += ["", f"({len(rb.inputs)} inputs: no surface is drawn; `workbench inspect` draws slices.)"]
+    for output, png in drawn:
+        lines += ["", f"![{output} over {', '.join(rb.inputs)}]({png})"]
+    return lines
 
 
 def feedback_data(g: Any) -> dict[str, Any]:
@@ -201,6 +267,10 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
         drawn: list[tuple[str, str]] = []
         if figures and g.submission.valid:
             from workbench.report.grade_plots import path_png
+
+            for png, (out_name, data) in system_section(g, ex).items():
+                output.put(f"{folder}/{png}", data)
+                drawn.append((f"system:{out_name}", png))
 
             for name, run in g.runs.items():
                 if ex.is_hidden(name) or not run["ok"]:

@@ -1,6 +1,10 @@
 """Grade a class: read every submission, run the valid ones on every scenario of the exercise in
 parallel through the sweep engine, score the rubric, write the feedback and the class summary.
 
+A free exercise (``exercise.system = "free"``) has no scenarios: its submissions are scored
+at evaluation points only (:mod:`workbench.grading.points`), in this process, and no cluster is
+started.
+
 Order: load the exercise (a bad exercise stops everything, exit 2) → find the submissions (a
 missing argument stops everything; every entry of a submission folder that is not graded is
 kept with its reason) → check the output folder → check ``--scheduler`` → lock the output
@@ -140,8 +144,9 @@ def grade_class(exercise: str | Path, paths: list[Path], out: str | Path | None 
         base = sorted({(item.controller, name) for item in ex.definition.rubric if isinstance(item, Beats)
                        for name in (item.scenarios or scenarios)})
         base_tasks = [_task(ex, name, ctl, _baseline_files(ex, ctl), -1) for ctl, name in base]
+        # a free exercise (or a class with no valid submission) has nothing to run: no cluster is started
         outcomes = run_tasks(tasks + base_tasks, workers=workers, scheduler=scheduler, record_steps=True,
-                             progress=progress)
+                             progress=progress) if tasks or base_tasks else {}
         _check_outcomes(outcomes, base, base_tasks, ex)
         baseline = {key: _run(outcomes.get(t.run_id), ex, key[1]) for key, t in zip(base, base_tasks)}
         runs: dict[int, dict[str, Run]] = {}

@@ -44,10 +44,16 @@ def _holes(item: NoCoverageHoles, sub: Submission) -> tuple[list[Line], bool]:
 
 
 def _coupled(item: Coupled, sub: Submission) -> tuple[list[Line], bool]:
+    from workbench.controllers.binding import bind
+    from workbench.errors import InputError
+
     rb = sub.rulebase
     if rb is None:
         return [], False
-    outs = [n for n, o in rb.outputs.items() if o.command == item.command]
+    try:
+        outs = [n for n, ob in bind(rb, sub.id).outputs.items() if ob.command == item.command]
+    except InputError as exc:   # a robot exercise refuses unbound submissions first; said, never swallowed
+        return [Line("", False, f"not bound to the robot: {exc.problems[0].message}", "at least 1")], False
     found = [rb.label(i) for i, r in enumerate(rb.rules) if len(r.if_) >= 2 and any(o in r.then for o in outs)]
     text = f"{len(found)} coupled rule(s)" + (f": {', '.join(found[:5])}" if found else "")
     return [Line("", bool(found), text, "at least 1")], bool(found)

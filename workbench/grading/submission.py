@@ -160,7 +160,27 @@ def _read(sub: Submission, max_bytes: int) -> str | None:
         return None
 
 
-def _parse(sub: Submission, text: str) -> RuleBase | None:
+def _binding_schema(text: str, source: str) -> list[Problem]:
+    """The problems of a TOML file's ``[binding]`` table (reported with the fuzzy system's own when
+    the system does not validate, so a robot exercise's student sees every problem at once)."""
+    from workbench.controllers.binding import Binding
+    from workbench.files import parse_toml, validate
+    from workbench.fuzzy.legacy import is_legacy
+
+    try:
+        data = parse_toml(text, source)
+    except InputError:
+        return []
+    if not isinstance(data, dict) or not isinstance(data.get("binding"), dict) or is_legacy(data):
+        return []
+    try:
+        validate(Binding, data["binding"], source)
+    except InputError as exc:
+        return [Problem(p.source, f"binding.{p.location}" if p.location else "binding", p.message) for p in exc.problems]
+    return []
+
+
+def _parse(sub: Submission, text: str, robot: bool = True) -> RuleBase | None:
     import warnings
 
     from workbench.fuzzy.checks import warnings_of
@@ -172,8 +192,9 @@ def _parse(sub: Submission, text: str) -> RuleBase | None:
             warnings.simplefilter("always", LegacyFormWarning)
             rb = loads(text, sub.id, sub.path.suffix.lower())
     except InputError as exc:
-        sub.refuse("invalid", f"does not validate ({len(exc.problems)} problem(s) below); fix them, then "
-                              f"check with `workbench check {sub.path.name}`", exc.problems)
+        problems = exc.problems + (_binding_schema(text, sub.id) if robot and sub.path.suffix.lower() == ".toml" else [])
+        sub.refuse("invalid", f"does not validate ({len(problems)} problem(s) below); fix them, then "
+                              f"check with `workbench check {sub.path.name}`", problems)
         return None
     except RecursionError:
         sub.refuse("invalid", "cannot be read as a rule base",
@@ -315,7 +336,7 @@ def read_submission(sid: str, path: Path, exercise: LoadedExercise) -> Submissio
     text = _read(sub, c.max_bytes)
     if text is None:
         return sub
-    rb = _parse(sub, text)
+    rb = _parse(sub, text, robot=not exercise.free)
     if rb is None:
         return sub
     problems = constraint_problems(rb, c, exercise.starter, sid, exercise)

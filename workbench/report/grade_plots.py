@@ -93,3 +93,26 @@ def figure_curve_difference(output: str, inputs: tuple[str, ...], axes: list[np.
             ax.set_title(f"{output}: {title}", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def figure_points_surface(output: str, inputs: tuple[str, ...], axes: list[np.ndarray], z: np.ndarray,
+                          marks: list[tuple[tuple[float, ...], bool]], units: Mapping[str, str] | None = None) -> Figure:
+    """A submission's control curve (one input) or surface (two inputs) of ``output``, with the
+    points a rubric checks marked: a circle where the check passed, a cross where it failed
+    (grading feedback of free exercises). NaN (no rule fired) is left blank."""
+    from workbench.report.fuzzy_plots import plot_curve, plot_surface
+
+    units = dict(units or {})
+    fig = Figure(figsize=(6.4, 4.6))
+    ax = fig.subplots()
+    if len(inputs) == 1:
+        plot_curve(ax, axes[0], z, inputs[0], output, units.get(output, ""), units.get(inputs[0], ""))
+    else:
+        plot_surface(ax, axes[0], axes[1], np.asarray(z), inputs[0], inputs[1], output, units)
+    for point, passed in marks:
+        xy = (point[0], point[1]) if len(inputs) == 2 else (point[0], float(np.interp(point[0], axes[0], z)))
+        ax.plot(*xy, marker="o" if passed else "X", ms=9, mfc="white" if passed else "C3", mec="k", ls="none")
+    if marks:
+        ax.set_title(f"{ax.get_title()}; rubric points: o passed, x failed", fontsize=9)
+    fig.tight_layout()
+    return fig

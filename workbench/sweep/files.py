@@ -60,9 +60,9 @@ def rulebase_variant(text: str, edits: list[tuple[list[str | int], Any]], source
             data = loc.set_path(data, path, value)
     import tomli_w
 
-    from workbench.fuzzy.definition import dumps, loads
+    from workbench.fuzzy.definition import from_any_form, to_data
 
-    return dumps(loads(tomli_w.dumps(data), "rulebase")), data
+    return tomli_w.dumps(to_data(from_any_form(data, "rulebase")[0])), data
 
 
 class RunFiles(PrivateFolder):
