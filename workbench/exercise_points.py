@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import Definition
@@ -38,13 +38,18 @@ class OutputAt(Item):
     every point must pass."""
 
     check: Literal["output_at"]
-    at: dict[str, Finite] | list[dict[str, Finite]] = Field(description="input → value, or a list of such points")
+    at: list[dict[str, Finite]] = Field(min_length=1, description="input → value, or a list of such points")
     output: str
     min: Finite | None = None
     max: Finite | None = None
 
+    @field_validator("at", mode="before")
+    @classmethod
+    def _one_point(cls, v: Any) -> Any:
+        return [v] if isinstance(v, dict) else v
+
     def points_list(self) -> list[dict[str, float]]:
-        return self.at if isinstance(self.at, list) else [self.at]
+        return self.at
 
 
 class MatchesSolution(Item):
@@ -115,7 +120,7 @@ def _variable_names_problems(ex: Any, rb: RuleBase, source: str) -> list[Problem
                 out.append(Problem(source, where, "needs max or min (or both)"))
             pts = item.points_list()
             for j, values in enumerate(pts):
-                point(f"{where}.at" + (f"[{j}]" if isinstance(item.at, list) else ""), values, True)
+                point(f"{where}.at" + (f"[{j}]" if len(pts) > 1 else ""), values, True)
             if len(pts) > MAX_ITEM_POINTS:
                 out.append(Problem(source, f"{where}.at", f"{len(pts)} points; at most {MAX_ITEM_POINTS}"))
         elif isinstance(item, Monotone):

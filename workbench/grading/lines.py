@@ -45,7 +45,7 @@ def fmt(value: float, unit: str) -> str:
     """
     if not math.isfinite(value):
         return "not measurable"
-    unit = "" if unit == "1" else f" {unit}"
+    unit = "" if unit in ("", "1") else f" {unit}"
     return f"{value:.4g}{unit}"
 
 
