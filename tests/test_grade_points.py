@@ -280,3 +280,36 @@ def test_the_shipped_exercises_are_their_old_files_migrated():
         name, kind = path.stem.rsplit("_", 1)
         shipped = ROOT / "exercises" / name / ("starter.toml" if kind == "starter" else "teacher/solution.toml")
         assert migrate_text(path.read_text(encoding="utf-8"), str(path))[0] == shipped.read_text(encoding="utf-8"), shipped
+
+
+# -- robot exercises: constraints by binding ------------------------------------------------------
+
+def test_robot_exercise_constrains_by_binding(tmp_path):
+    """range_lag (tests/data/grade) requires the signals range_error and heading_error: a starter
+    without its [binding] is a free-standing system there (its names do not bind by name: the
+    output 'v' does, the inputs do too, so drop the binding AND rename an input); the tipping
+    tutorial binds nothing; an old-form file still grades, with its one-line note as a warning."""
+    ex = load_exercise(ROOT / "tests" / "data" / "grade")
+    text = (ROOT / "exercises" / "range_lag" / "teacher" / "solution.toml").read_text(encoding="utf-8")
+    unbound = text.split("\n[binding]")[0].split("# How the robot's tracking controller")[0]
+    unbound = unbound.replace("[inputs.range_error]", "[inputs.distance]").replace('range_error = "', 'distance = "')
+    for name, body in (("unbound.toml", unbound),
+                       ("tipping.toml", (ROOT / "exercises" / "tipping" / "teacher" / "solution.toml").read_text(encoding="utf-8"))):
+        (tmp_path / name).write_text(body, encoding="utf-8")
+        sub = read_submission(name, tmp_path / name, ex)
+        assert sub.status == "constraints", (name, sub.status, sub.problems)
+        assert [p.location for p in sub.problems][:1] == ["binding"], sub.problems
+        assert "is not bound to the robot: add a [binding] table" in sub.problems[0].message
+    old = ROOT / "tests" / "data" / "fuzzy" / "old_form" / "range_lag_solution.toml"
+    sub = read_submission("old.toml", old, ex)
+    assert sub.valid and any("workbench migrate" in w.message for w in sub.warnings)
+
+
+def test_a_binding_that_reads_the_wrong_signal_is_located(tmp_path):
+    ex = load_exercise(ROOT / "tests" / "data" / "grade")
+    text = (ROOT / "exercises" / "range_lag" / "teacher" / "solution.toml").read_text(encoding="utf-8")
+    path = tmp_path / "e1.toml"
+    path.write_text(text.replace('heading_error = "heading_error"', 'heading_error = "e3"'), encoding="utf-8")
+    sub = read_submission("e1.toml", path, ex)
+    assert sub.status == "constraints"
+    assert [str(p) for p in sub.problems] == ["e1.toml: binding.inputs: needs an input reading the signal 'heading_error'"]
