@@ -140,7 +140,7 @@ def _variable_names_problems(ex: Any, rb: RuleBase, source: str) -> list[Problem
     return out
 
 
-def _points_file(ex: LoadedExercise, i: int, item: MatchesSolution, rb: RuleBase) -> dict[str, Any]:
+def _points_file(ex: Any, i: int, item: MatchesSolution, rb: RuleBase) -> dict[str, Any]:
     """The points of a ``points_file`` (one finite value per input and row, inside the universes)."""
     from workbench.fuzzy.inspection import read_points
 
@@ -169,7 +169,7 @@ def _points_file(ex: LoadedExercise, i: int, item: MatchesSolution, rb: RuleBase
     return columns
 
 
-def with_systems(loaded: LoadedExercise) -> list[Problem]:
+def with_systems(loaded: Any) -> list[Problem]:
     """Check the point items and name constraints against the starter; load the teacher solution
     and the points files the items need."""
     from workbench.fuzzy.io import load as load_system

@@ -34,8 +34,8 @@ def variable_rows(rb: RuleBase) -> list[tuple[str, str, str, str, str, str]]:
     """(kind, name, binding, universe, term, shape+params) per term, for the terminal table."""
     from workbench.fuzzy.legacy import by_name
 
-    binding = rb.binding if isinstance(rb.binding, dict) else (by_name(list(rb.inputs), list(rb.outputs)) or {})
-    ins, outs = (binding.get(k) if isinstance(binding.get(k), dict) else {} for k in ("inputs", "outputs"))
+    binding: dict[str, Any] = rb.binding if isinstance(rb.binding, dict) else (by_name(list(rb.inputs), list(rb.outputs)) or {})
+    ins, outs = ({**value} if isinstance(value := binding.get(k), dict) else {} for k in ("inputs", "outputs"))
     rows = []
     for kind, group in (("input", rb.inputs), ("output", rb.outputs)):
         for name, var in group.items():

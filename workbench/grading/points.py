@@ -95,7 +95,7 @@ def reference(ex: Any, index: int, item: MatchesSolution) -> tuple[dict[str, np.
     """The points of item ``index`` and the teacher solution's outputs there (computed once per exercise)."""
     cache = ex.references
     if index not in cache:
-        columns = ex.points[index] if item.points_file is not None else grid(ex.starter, item.grid)
+        columns = ex.points[index] if item.grid is None else grid(ex.starter, item.grid)
         outputs = [item.output] if item.output is not None else list(ex.solution.outputs)
         cache[index] = (columns, {o: evaluate(ex.solution, columns, o) for o in outputs})
     return cache[index]  # type: ignore[no-any-return]
@@ -161,7 +161,7 @@ def _monotone(item: Monotone, ex: Any, sub: Any) -> tuple[list[Line], bool]:
 
 #: check → (default text, scorer (item, exercise, submission) -> (lines, passed)).
 POINT_CHECKS: dict[str, tuple[Callable[[Any], str], Callable[..., tuple[list[Line], bool]]]] = {
-    "output_at": (lambda i: f"{i.output} at " + ("; ".join(where({k: [v] for k, v in p.items()}, 0) for p in i.points_list()))
+    "output_at": (lambda i: f"{i.output} at " + ("; ".join(where({k: np.array([v]) for k, v in p.items()}, 0) for p in i.points_list()))
                   + f": {bound_text(i.min, i.max, '')}", _output_at),
     "matches_solution": (lambda i: f"{i.output or 'Every output'} matches the teacher's solution within {i.tolerance:g} "
                                    + (f"on a {i.grid}-per-input grid" if i.grid is not None else "at the exercise's points"),

@@ -245,7 +245,7 @@ def _name_problems(rb: RuleBase, ex: LoadedExercise, source: str) -> list[Proble
         return []
     inputs = c.required_inputs or list(starter.inputs)
     outputs = list(dict.fromkeys([*(c.required_outputs or (starter.outputs if ex.free else [])),
-                                  *(i.output for i in ex.definition.rubric if getattr(i, "output", None))]))
+                                  *(getattr(i, "output") for i in ex.definition.rubric if getattr(i, "output", None))]))
     out = [Problem(source, "inputs", f"needs an input named '{n}' (this exercise evaluates at points of "
                                      f"{', '.join(inputs)})") for n in inputs if n not in rb.inputs]
     if any(i.check in POINT_ITEMS for i in ex.definition.rubric):
