@@ -249,7 +249,7 @@ def test_tipping_feedback_shows_the_points_and_the_surface(tipping_class):
     ('[[rubric]]\ncheck = "output_at"\nat = { a = 1.0, c = 1.0 }\noutput = "z"\nmax = 1.0\npoints = 1\n', "", None,
      "rubric[0].output: unknown output of the starter 'z'"),
     ('[[rubric]]\ncheck = "metric"\nmetric = "total_error"\nmax = 1.0\npoints = 1\n', "", None,
-     "rubric[0].check: 'metric' scores robot runs"),
+     "rubric[0].check: 'metric' needs the robot (its runs or commands)"),
     ('[[rubric]]\ncheck = "validates"\npoints = 1\n', '[constraints]\nrequired_signals = ["e1"]\n', None,
      "constraints.required_signals: applies only to robot exercises"),
 ])
@@ -258,6 +258,14 @@ def test_bad_point_items_are_located(tmp_path, rubric, constraints, points, expe
     with pytest.raises(InputError) as info:
         load_exercise(folder)
     assert any(expected in str(p) for p in info.value.problems), [str(p) for p in info.value.problems]
+
+
+def test_a_robot_exercise_needs_a_scenario(tmp_path):
+    folder = make_exercise(tmp_path / "ex", '[[rubric]]\ncheck = "validates"\npoints = 1\n')
+    text = (folder / "exercise.toml").read_text(encoding="utf-8").replace('system = "free"\n', "")
+    (folder / "exercise.toml").write_text(text, encoding="utf-8")
+    with pytest.raises(InputError, match=r"scenarios: a robot exercise needs at least one \[\[scenarios\]\] entry"):
+        load_exercise(folder)
 
 
 def test_an_output_at_point_with_a_missing_or_unknown_input(tmp_path):

@@ -286,7 +286,7 @@ def _system_problems(parts: dict[str, Any], source: str) -> list[Problem]:
         out += [Problem(source, f"scenarios[{i}]", "a free exercise (exercise.system = \"free\") has no scenarios: its "
                                                    "submissions are graded at evaluation points")
                 for i, _ in enumerate(parts.get("scenarios") or [])][:1]
-        out += [Problem(source, f"rubric[{i}].check", f"'{item.check}' scores robot runs; a free exercise is graded with "
+        out += [Problem(source, f"rubric[{i}].check", f"'{item.check}' needs the robot (its runs or commands); a free exercise is graded with "
                                                       f"{', '.join(POINT_ITEMS)}, validates and no_coverage_holes")
                 for i, item in enumerate(parts.get("rubric") or []) if item is not None and item.check in (*RUN_ITEMS, "coupled")]
     elif "scenarios" in parts and not parts.get("scenarios"):

@@ -192,6 +192,10 @@ def with_systems(loaded: Any) -> list[Problem]:
         if set(sol.inputs) != set(starter.inputs):
             problems.append(Problem(source, "exercise.solution", f"the solution's inputs ({', '.join(sol.inputs)}) are not "
                                                                  f"the starter's ({', '.join(starter.inputs)})"))
+        missing = [o for o in sol.outputs if o not in starter.outputs]
+        if missing and any(it.output is None for _, it in needs):
+            problems.append(Problem(source, "exercise.solution", f"the solution's output(s) {', '.join(missing)} are not "
+                                                                 "the starter's: name the output compared (output = ...)"))
         for i, it in needs:
             if it.output is not None and it.output not in sol.outputs:
                 problems.append(Problem(source, f"rubric[{i}].output", unknown_name("output of the solution", it.output,

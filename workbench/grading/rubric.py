@@ -119,7 +119,10 @@ def score_item(item: Any, ex: LoadedExercise, sub: Submission, runs: Mapping[str
     res = ItemResult(describe(item), item.points, 0.0, item.hint)
     if item.check in POINT_CHECKS:
         if sub.valid:
-            res.lines, passed = POINT_CHECKS[item.check][1](item, ex, sub)
+            try:
+                res.lines, passed = POINT_CHECKS[item.check][1](item, ex, sub)
+            except (ArithmeticError, ValueError, MemoryError) as exc:   # recorded in the row, the batch goes on
+                res.lines, passed = [Line("", False, f"could not be evaluated: {type(exc).__name__}: {exc}", "")], False
             res.earned = item.points if passed else 0.0
         return res
     _, on_file, on_run = CHECKS[item.check]
