@@ -212,6 +212,10 @@ def test_tipping_rows_say_why(tipping_class):
     result, out = tipping_class
     rows = {r["submission"]: r for r in csv.DictReader((out / "summary.csv").open(encoding="utf-8"))}
     assert rows["sugeno.toml"]["status"] == "constraints"
+    # the values of the point items, for the teacher's spreadsheet: the tutorial's 19.8476 %, its
+    # 0.0017 % step down along service (inside the 0.01 % slack), its own difference 0
+    assert (rows["tutorial.toml"]["item3_point 1"], rows["tutorial.toml"]["item5_worst_step"],
+            rows["tutorial.toml"]["item7_tip"]) == ("19.8476", "0.00170735", "0")
     reasons = {g.submission.id: [str(p) for p in g.submission.problems] for g in result.graded}
     assert "sugeno.toml: type: is 'sugeno'; this exercise asks for a Mamdani system (fuzzy output terms, not " \
            "constant or linear ones)" in reasons["sugeno.toml"]

@@ -53,8 +53,10 @@ def _code(text: str) -> str:
     return "`" + text.replace("`", "'") + "`"
 
 
-def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
-    """The feedback page of one graded submission (``g``: a :class:`~workbench.grading.grade.Graded`)."""
+def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]], system: list[str] | None = None) -> str:
+    """The feedback page of one graded submission (``g``: a :class:`~workbench.grading.grade.Graded`):
+    ``figures`` are the (scenario, file) path figures, ``system`` the Markdown lines of the fuzzy
+    system's section (:func:`rulebase_section`)."""
     sub, info = g.submission, ex.definition.exercise
     lines = [f"# Feedback on {_code(sub.id)}", "", f"Exercise **{info.title}** (level {info.level}).", "",
              f"**Score: {g.score:g} / {g.max_score:g}** ({100 * g.score / g.max_score:.0f} %)", ""]
@@ -86,11 +88,10 @@ def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
         lines += ["", "## What to try", ""] + [f"- {_cell(i.text)}: {i.hint}" for i in hints]
     if sub.warnings:
         lines += ["", "## Warnings (they do not cost points by themselves)", ""] + [f"- {_code(str(w))}" for w in sub.warnings]
-    paths = [(n, f) for n, f in figures if not n.startswith("system:")]
-    if paths:
+    if figures:
         lines += ["", "## How your robot drove", ""]
-        lines += [f"![path on {name}]({path})" for name, path in paths]
-    lines += system_markdown(g, ex, [(n[len("system:"):], f) for n, f in figures if n.startswith("system:")])
+        lines += [f"![path on {name}]({path})" for name, path in figures]
+    lines += system or []
     hidden = sum(s.hidden for s in ex.definition.scenarios)
     if hidden:
         lines += ["", f"The exercise also runs {hidden} hidden scenario(s); you see only whether each one passed."]
@@ -98,8 +99,8 @@ def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
 
 
 # -- the fuzzy system's own section (free exercises and point items) ----------------------------
-#    The hook for viewers: :func:`system_section` returns the section's figures and
-#    :func:`system_markdown` its text; a richer rule/surface viewer replaces these two alone.
+#    The hook for viewers: :func:`rulebase_section` renders the whole section (its Markdown and its
+#    files); a richer rule/surface viewer replaces that one function.
 
 def _marks(g: Any, ex: Any, output: str, inputs: tuple[str, ...]) -> list[tuple[tuple[float, ...], bool]]:
     """The output_at points of ``output`` that lie on the drawn inputs, with passed/failed."""
@@ -113,7 +114,7 @@ def _marks(g: Any, ex: Any, output: str, inputs: tuple[str, ...]) -> list[tuple[
     return marks
 
 
-def system_section(g: Any, ex: Any, points: int = 41) -> dict[str, tuple[str, bytes]]:
+def _surfaces(g: Any, ex: Any, points: int = 41) -> dict[str, tuple[str, bytes]]:
     """The figures of a valid submission's fuzzy system for its feedback page: per output of one
     or two inputs, its control curve or surface with the rubric's points marked; as
     ``{file name: (output, PNG bytes)}``. Drawn for free exercises and exercises with point items."""
@@ -142,11 +143,19 @@ def system_section(g: Any, ex: Any, points: int = 41) -> dict[str, tuple[str, by
     return out
 
 
-def system_markdown(g: Any, ex: Any, drawn: list[tuple[str, str]]) -> list[str]:
-    """The text of the system's section: what each figure shows (``drawn``: output, file)."""
+def rulebase_section(g: Any, ex: Any, figures: bool = True) -> tuple[list[str], dict[str, bytes]]:
+    """The section "Your fuzzy system" of a valid submission's feedback page, as Markdown lines and
+    the files they link to (name → bytes, written beside the page): what the system is and, for
+    free exercises and exercises with point items, each output's curve or surface with the
+    rubric's ``output_at`` points marked passed or failed. Empty for a robot exercise without
+    point items (its page shows the robot's paths)."""
     rb = g.submission.rulebase
-    if rb is None or not drawn and not ex.free:
-        return []
+    if rb is None:
+        return [], {}
+    files = _surfaces(g, ex) if figures else {}
+    drawn = [(output, name) for name, (output, _) in files.items()]
+    if not drawn and not ex.free:
+        return [], {}
     lines = ["", "## Your fuzzy system", ""]
     kind = "Sugeno" if rb.type == "sugeno" else "Mamdani"
     lines.append(f"A {kind} system with inputs {', '.join(rb.inputs)} and output(s) {', '.join(rb.outputs)}, "
@@ -156,7 +165,7 @@ def system_markdown(g: Any, ex: Any, drawn: list[tuple[str, str]]) -> list[str]:
         lines += ["", f"({len(rb.inputs)} inputs: no surface is drawn; `workbench inspect` draws slices.)"]
     for output, png in drawn:
         lines += ["", f"![{output} over {', '.join(rb.inputs)}]({png})"]
-    return lines
+    return lines, {name: data for name, (_, data) in files.items()}
 
 
 def feedback_data(g: Any) -> dict[str, Any]:
@@ -223,15 +232,15 @@ def summary_csv(result: Any) -> str:
     for g in graded:
         for k, item in enumerate(g.items):
             for ln in item.lines:
-                if ln.measured and ln.scenario:
-                    value_cols[f"item{k + 1}_{ln.scenario}"] = None
+                if ln.measured and (ln.scenario or ln.name):   # a visible scenario, or a point item's value
+                    value_cols[f"item{k + 1}_{ln.scenario or ln.name}"] = None
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns + extra + list(value_cols))
     for rank, g in enumerate(graded, 1):
         s = g.submission
-        values = {f"item{k + 1}_{ln.scenario}": f"{ln.value:.6g}" for k, item in enumerate(g.items)
-                  for ln in item.lines if ln.measured and ln.scenario}
+        values = {f"item{k + 1}_{ln.scenario or ln.name}": f"{ln.value:.6g}" for k, item in enumerate(g.items)
+                  for ln in item.lines if ln.measured and (ln.scenario or ln.name)}
         w.writerow([rank, s.id, str(s.path), s.sha256, s.status, s.reason, f"{g.score:g}", f"{g.max_score:g}",
                     f"{100 * g.score / g.max_score:.1f}"] + [f"{i.earned:g}" for i in g.items]
                    + [values.get(c, "") for c in value_cols])
@@ -265,12 +274,11 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
     for g in result.graded:
         folder = f"submissions/{where[g.submission.id]}"
         drawn: list[tuple[str, str]] = []
+        section, files = rulebase_section(g, ex, figures) if g.submission.valid else ([], {})
+        for name, data in files.items():
+            output.put(f"{folder}/{name}", data)
         if figures and g.submission.valid:
             from workbench.report.grade_plots import path_png
-
-            for png, (out_name, data) in system_section(g, ex).items():
-                output.put(f"{folder}/{png}", data)
-                drawn.append((f"system:{out_name}", png))
 
             for name, run in g.runs.items():
                 if ex.is_hidden(name) or not run["ok"]:
@@ -278,7 +286,7 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
                 png = f"path_{slug(name)}.png"
                 output.put(f"{folder}/{png}", path_png(run["columns"], g.submission.id, name))
                 drawn.append((name, png))
-        md = feedback_markdown(g, ex, drawn)
+        md = feedback_markdown(g, ex, drawn, section)
         output.put(f"{folder}/feedback.md", md)
         output.put(f"{folder}/feedback.html", html_report(md, output.stage / folder, f"Feedback: {g.submission.id}"))
         output.put(f"{folder}/feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")

@@ -141,8 +141,8 @@ def _monotone(item: Monotone, ex: Any, sub: Any) -> tuple[list[Line], bool]:
     held = f" ({', '.join(f'{k} = {v:g}' for k, v in item.at.items())})" if item.at else ""
     if not np.isfinite(y).all():
         k = int(np.argmax(~np.isfinite(y).ravel()))
-        return [Line("", False, f"no rule of {item.output} fires at {where(columns, k)}", required, math.nan, "",
-                     required)], False
+        return [Line("", False, f"no rule of {item.output} fires at {where(columns, k)}", required, math.nan,
+                     "worst_step", required)], False
     flat = step.ravel()
     k = int(np.argmin(flat))
     worst = max(0.0, -float(flat[k]))
@@ -156,7 +156,7 @@ def _monotone(item: Monotone, ex: Any, sub: Any) -> tuple[list[Line], bool]:
                 f"{where(columns, start)} to {item.input} = {float(columns[item.input][end]):.4g}")
     else:
         text = f"{item.output} is {word} in {item.input} over the {item.grid}-point grid{held}"
-    return [Line("", worst <= item.slack, text, required, worst, "", required)], worst <= item.slack
+    return [Line("", worst <= item.slack, text, required, worst, "worst_step", required)], worst <= item.slack
 
 
 #: check → (default text, scorer (item, exercise, submission) -> (lines, passed)).
