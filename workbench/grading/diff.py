@@ -102,10 +102,12 @@ def binding_entries(rb: RuleBase) -> dict[str, str]:
 
     Examples
     --------
+    >>> from pathlib import Path
     >>> from workbench.fuzzy.io import load
-    >>> binding_entries(load("rulebases/paper.toml"))["v"]
+    >>> shipped = Path(binding_entries.__code__.co_filename).parents[2] / "rulebases"
+    >>> binding_entries(load(shipped / "paper.toml"))["v"]
     'drives v (command), default 0'
-    >>> binding_entries(load("rulebases/examples/tipping.toml"))
+    >>> binding_entries(load(shipped / "examples" / "tipping.toml"))
     {}
     """
     from workbench.controllers.binding import bind
