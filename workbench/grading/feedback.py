@@ -14,6 +14,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from workbench.grading.output import GradeOutput
 from workbench.files import slug
 
@@ -51,8 +53,10 @@ def _code(text: str) -> str:
     return "`" + text.replace("`", "'") + "`"
 
 
-def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
-    """The feedback page of one graded submission (``g``: a :class:`~workbench.grading.grade.Graded`)."""
+def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]], system: list[str] | None = None) -> str:
+    """The feedback page of one graded submission (``g``: a :class:`~workbench.grading.grade.Graded`):
+    ``figures`` are the (scenario, file) path figures, ``system`` the Markdown lines of the fuzzy
+    system's section (:func:`rulebase_section`)."""
     sub, info = g.submission, ex.definition.exercise
     lines = [f"# Feedback on {_code(sub.id)}", "", f"Exercise **{info.title}** (level {info.level}).", "",
              f"**Score: {g.score:g} / {g.max_score:g}** ({100 * g.score / g.max_score:.0f} %)", ""]
@@ -87,10 +91,81 @@ def feedback_markdown(g: Any, ex: Any, figures: list[tuple[str, str]]) -> str:
     if figures:
         lines += ["", "## How your robot drove", ""]
         lines += [f"![path on {name}]({path})" for name, path in figures]
+    lines += system or []
     hidden = sum(s.hidden for s in ex.definition.scenarios)
     if hidden:
         lines += ["", f"The exercise also runs {hidden} hidden scenario(s); you see only whether each one passed."]
     return "\n".join(lines) + "\n"
+
+
+# -- the fuzzy system's own section (free exercises and point items) ----------------------------
+#    The hook for viewers: :func:`rulebase_section` renders the whole section (its Markdown and its
+#    files); a richer rule/surface viewer replaces that one function.
+
+def _marks(g: Any, ex: Any, output: str, inputs: tuple[str, ...]) -> list[tuple[tuple[float, ...], bool]]:
+    """The output_at points of ``output`` that lie on the drawn inputs, with passed/failed."""
+    marks = []
+    for item, res in zip(ex.definition.rubric, g.items):
+        if getattr(item, "check", "") != "output_at" or item.output != output:
+            continue
+        for point, line in zip(item.points_list(), res.lines):
+            if all(n in point for n in inputs):
+                marks.append((tuple(point[n] for n in inputs), line.passed))
+    return marks
+
+
+def _surfaces(g: Any, ex: Any, points: int = 41) -> dict[str, tuple[str, bytes]]:
+    """The figures of a valid submission's fuzzy system for its feedback page: per output of one
+    or two inputs, its control curve or surface with the rubric's points marked; as
+    ``{file name: (output, PNG bytes)}``. Drawn for free exercises and exercises with point items."""
+    from workbench.exercise_points import POINT_ITEMS
+    from workbench.files import FileNames
+    from workbench.fuzzy.engines import make_engine
+    from workbench.report.grade_plots import figure_points_surface, png_bytes
+
+    rb = g.submission.rulebase
+    if rb is None or not (ex.free or any(i.check in POINT_ITEMS for i in ex.definition.rubric)):
+        return {}
+    engine = make_engine(rb, "exact", g.submission.id)
+    names = FileNames()
+    out: dict[str, tuple[str, bytes]] = {}
+    inputs = tuple(rb.inputs)
+    if len(inputs) > 2:
+        return {}
+    axes = [np.linspace(rb.inputs[n].universe[0], rb.inputs[n].universe[1], points) for n in inputs]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    values = engine.evaluate({n: m.ravel() for n, m in zip(inputs, mesh)})
+    units = {n: v.unit for n, v in {**rb.inputs, **rb.outputs}.items()}
+    for output, z in values.items():
+        fig = figure_points_surface(output, inputs, axes, np.asarray(z, dtype=float).reshape(mesh[0].shape),
+                                    _marks(g, ex, output, inputs), units)
+        out[f"{names('surface', output)}.png"] = (output, png_bytes(fig))
+    return out
+
+
+def rulebase_section(g: Any, ex: Any, figures: bool = True) -> tuple[list[str], dict[str, bytes]]:
+    """The section "Your fuzzy system" of a valid submission's feedback page, as Markdown lines and
+    the files they link to (name → bytes, written beside the page): what the system is and, for
+    free exercises and exercises with point items, each output's curve or surface with the
+    rubric's ``output_at`` points marked passed or failed. Empty for a robot exercise without
+    point items (its page shows the robot's paths)."""
+    rb = g.submission.rulebase
+    if rb is None:
+        return [], {}
+    files = _surfaces(g, ex) if figures else {}
+    drawn = [(output, name) for name, (output, _) in files.items()]
+    if not drawn and not ex.free:
+        return [], {}
+    lines = ["", "## Your fuzzy system", ""]
+    kind = "Sugeno" if rb.type == "sugeno" else "Mamdani"
+    lines.append(f"A {kind} system with inputs {', '.join(rb.inputs)} and output(s) {', '.join(rb.outputs)}, "
+                 f"{len(rb.rules)} rule(s). The rubric table above gives your output at each point it checks against "
+                 "what was required; re-evaluate any of them with `workbench eval FILE name=value ...`.")
+    if not drawn and len(rb.inputs) > 2:
+        lines += ["", f"({len(rb.inputs)} inputs: no surface is drawn; `workbench inspect` draws slices.)"]
+    for output, png in drawn:
+        lines += ["", f"![{output} over {', '.join(rb.inputs)}]({png})"]
+    return lines, {name: data for name, (_, data) in files.items()}
 
 
 def feedback_data(g: Any) -> dict[str, Any]:
@@ -157,15 +232,15 @@ def summary_csv(result: Any) -> str:
     for g in graded:
         for k, item in enumerate(g.items):
             for ln in item.lines:
-                if ln.measured and ln.scenario:
-                    value_cols[f"item{k + 1}_{ln.scenario}"] = None
+                if ln.measured and (ln.scenario or ln.name):   # a visible scenario, or a point item's value
+                    value_cols[f"item{k + 1}_{ln.scenario or ln.name}"] = None
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(columns + extra + list(value_cols))
     for rank, g in enumerate(graded, 1):
         s = g.submission
-        values = {f"item{k + 1}_{ln.scenario}": f"{ln.value:.6g}" for k, item in enumerate(g.items)
-                  for ln in item.lines if ln.measured and ln.scenario}
+        values = {f"item{k + 1}_{ln.scenario or ln.name}": f"{ln.value:.6g}" for k, item in enumerate(g.items)
+                  for ln in item.lines if ln.measured and (ln.scenario or ln.name)}
         w.writerow([rank, s.id, str(s.path), s.sha256, s.status, s.reason, f"{g.score:g}", f"{g.max_score:g}",
                     f"{100 * g.score / g.max_score:.1f}"] + [f"{i.earned:g}" for i in g.items]
                    + [values.get(c, "") for c in value_cols])
@@ -199,6 +274,9 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
     for g in result.graded:
         folder = f"submissions/{where[g.submission.id]}"
         drawn: list[tuple[str, str]] = []
+        section, files = rulebase_section(g, ex, figures) if g.submission.valid else ([], {})
+        for name, data in files.items():
+            output.put(f"{folder}/{name}", data)
         if figures and g.submission.valid:
             from workbench.report.grade_plots import path_png
 
@@ -208,7 +286,7 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
                 png = f"path_{slug(name)}.png"
                 output.put(f"{folder}/{png}", path_png(run["columns"], g.submission.id, name))
                 drawn.append((name, png))
-        md = feedback_markdown(g, ex, drawn)
+        md = feedback_markdown(g, ex, drawn, section)
         output.put(f"{folder}/feedback.md", md)
         output.put(f"{folder}/feedback.html", html_report(md, output.stage / folder, f"Feedback: {g.submission.id}"))
         output.put(f"{folder}/feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")
