@@ -187,26 +187,17 @@ class Outcome:
     notes: list[str] = field(default_factory=list)
 
 
-def run_study(spec_path: str | Path, out: str | Path, *, storage: str | Path | None = None, workers: int | None = None,
-              scheduler: str | None = None, evaluations: int | None = None, seconds: float | None = None,
-              fresh: bool = False, progress: Callable[[Progress], None] | None = None) -> Outcome:
-    """Run (or continue) the study of ``spec_path``; see the module docstring. ``evaluations`` and
-    ``seconds`` override the spec's budget; ``fresh`` deletes this spec's stored study first."""
+def run_study(setup: Setup, out: str | Path, pool: Pool, *, storage: str | Path | None = None,
+              evaluations: int | None = None, seconds: float | None = None, fresh: bool = False,
+              progress: Callable[[Progress], None] | None = None) -> Outcome:
+    """Run (or continue) the study of a prepared ``setup`` on ``pool``; see the module docstring.
+    ``evaluations`` and ``seconds`` override the spec's budget; ``fresh`` deletes this spec's
+    stored study first. The storage is checked before anything runs."""
     import optuna
     from optuna.trial import TrialState
 
-    if evaluations is not None and evaluations < 1:
-        raise InputError(Problem("argument --evaluations", "", f"must be >= 1, got {evaluations}"))
-    if seconds is not None and seconds < 0:
-        raise InputError(Problem("argument --seconds", "", f"must be >= 0, got {seconds}"))
-    setup = prepare(spec_path)
     s = setup.spec.spec
-    out = Path(out)
-    path = Path(storage) if storage is not None else out / "study.db"
-    if fresh and path.exists():
-        _storage_delete(path, s.name)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    store = _storage(path, setup)
+    store = open_storage(setup, out, storage, fresh)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(study_name=s.name, storage=store, direction="minimize", sampler=_sampler(setup),
                                 load_if_exists=True)
@@ -227,43 +218,68 @@ def run_study(spec_path: str | Path, out: str | Path, *, storage: str | Path | N
     dists = _distributions(setup.space)
     t0 = time.perf_counter()
     run = 0
-    with Pool(workers, scheduler) as pool:
-        if "baseline" not in study.user_attrs:
-            values, reasons, _ = objective_of(setup, [setup.candidate(None)], setup.training, pool)
-            study.set_user_attr("baseline", values[0] if math.isfinite(values[0]) else None)
-            study.set_user_attr("baseline_error", reasons[0])
-        baseline = study.user_attrs["baseline"]
-        baseline = math.nan if baseline is None else float(baseline)
-        batch = s.optimiser.batch or max(4, pool.workers)
-        while True:
-            finished = sum(t.state in (TrialState.COMPLETE, TrialState.FAIL) for t in study.get_trials(deepcopy=False))
-            left = budget - finished
-            if left <= 0 or (limit and time.perf_counter() - t0 >= limit):
-                break
-            trials = [study.ask(dists) for _ in range(min(batch, left))]
-            made: list[tuple[Any, Candidate | None, str]] = []
-            for t in trials:
-                try:
-                    made.append((t, setup.candidate(t.params), ""))
-                except InputError as exc:   # cannot happen for membership parameters (in order by construction)
-                    made.append((t, None, " | ".join(str(p) for p in exc.problems)))
-            good = [(t, c) for t, c, _ in made if c is not None]
-            values, reasons, _ = objective_of(setup, [c for _, c in good], setup.training, pool) if good else ([], [], None)
-            result = dict(zip([t.number for t, _ in good], zip(values, reasons)))
-            for t, c, why in made:
-                value, reason = result.get(t.number, (math.nan, why))
-                if math.isfinite(value):
-                    study.tell(t, value)
-                else:
-                    t.set_user_attr("error", reason[:500])
-                    study.tell(t, state=TrialState.FAIL)
-            run += len(trials)
-            if progress:
-                progress(Progress(finished + len(trials), budget, _best(study), baseline, time.perf_counter() - t0))
-        mode = pool.mode
+    if "baseline" not in study.user_attrs:
+        values, reasons, _ = objective_of(setup, [setup.candidate(None)], setup.training, pool)
+        study.set_user_attr("baseline", values[0] if math.isfinite(values[0]) else None)
+        study.set_user_attr("baseline_error", reasons[0])
+    baseline = study.user_attrs["baseline"]
+    baseline = math.nan if baseline is None else float(baseline)
+    batch = s.optimiser.batch or max(4, pool.workers)
+    while True:
+        finished = sum(t.state in (TrialState.COMPLETE, TrialState.FAIL) for t in study.get_trials(deepcopy=False))
+        left = budget - finished
+        if left <= 0 or (limit and time.perf_counter() - t0 >= limit):
+            break
+        trials = [study.ask(dists) for _ in range(min(batch, left))]
+        made: list[tuple[Any, Candidate | None, str]] = []
+        for t in trials:
+            try:
+                made.append((t, setup.candidate(t.params), ""))
+            except InputError as exc:   # cannot happen for membership parameters (in order by construction)
+                made.append((t, None, " | ".join(str(p) for p in exc.problems)))
+        good = [(t, c) for t, c, _ in made if c is not None]
+        values, reasons, _ = objective_of(setup, [c for _, c in good], setup.training, pool) if good else ([], [], None)
+        result = dict(zip([t.number for t, _ in good], zip(values, reasons)))
+        for t, c, why in made:
+            value, reason = result.get(t.number, (math.nan, why))
+            if math.isfinite(value):
+                study.tell(t, value)
+            else:
+                t.set_user_attr("error", reason[:500])
+                study.tell(t, state=TrialState.FAIL)
+        run += len(trials)
+        if progress:
+            progress(Progress(finished + len(trials), budget, _best(study), baseline, time.perf_counter() - t0))
+    mode = pool.mode
     best_value = _best(study)
     best_point = study.best_trial.params if math.isfinite(best_value) else None
     return Outcome(setup, study, baseline, best_value, best_point, run, time.perf_counter() - t0, mode, notes)
+
+
+def storage_path(out: str | Path, storage: str | Path | None) -> Path:
+    """The storage file: ``--storage`` or ``<out>/study.db``."""
+    return Path(storage) if storage is not None else Path(out) / "study.db"
+
+
+def check_budget(evaluations: int | None, seconds: float | None) -> None:
+    """The command-line budget overrides, refused when not a budget."""
+    problems = []
+    if evaluations is not None and evaluations < 1:
+        problems.append(Problem("argument --evaluations", "", f"must be >= 1, got {evaluations}"))
+    if seconds is not None and (not math.isfinite(seconds) or seconds < 0):
+        problems.append(Problem("argument --seconds", "", f"must be a number >= 0, got {seconds}"))
+    if problems:
+        raise InputError(problems)
+
+
+def open_storage(setup: Setup, out: str | Path, storage: str | Path | None, fresh: bool) -> Any:
+    """The checked Optuna storage of ``setup`` (see :func:`_storage`); ``fresh`` deletes this
+    spec's study in it first."""
+    path = storage_path(out, storage)
+    if fresh and path.exists():
+        _storage_delete(path, setup.spec.spec.name)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return _storage(path, setup)
 
 
 def _best(study: Any) -> float:
