@@ -1,0 +1,244 @@
+"""workbench tune: the search space keeps membership order by construction, bad specs are located
+errors with exit 2, a study resumes, the tuned file keeps the original's comments and validates,
+and tuning recovers most of what a detuned rule base lost."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from workbench.cli import cli
+from workbench.errors import InputError
+from workbench.files import parse_toml
+from workbench.fuzzy.definition import loads
+from workbench.fuzzy.membership import param_problem
+from workbench.tune.space import make_space
+from workbench.tune.spec import read_spec
+from workbench.tune.run import tune
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _scenario(tmp: Path, duration: float = 6.0) -> Path:
+    text = (ROOT / "scenarios" / "paper.toml").read_text(encoding="utf-8")
+    text = re.sub(r"duration = [0-9.]+", f"duration = {duration}", text)
+    path = tmp / "short.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _spec(tmp: Path, body: str, name: str = "spec.toml") -> Path:
+    path = tmp / name
+    path.write_text(body, encoding="utf-8")
+    return path
+
+
+FUZZY = """
+name = "t"
+controller = "fuzzy"
+seed = 3
+[options]
+rulebase = "{rulebase}"
+engine = "fast"
+[training]
+scenarios = ["{scenario}"]
+starts = 2
+base_start = true
+[budget]
+evaluations = {n}
+[optimiser]
+sampler = "cmaes"
+batch = 6
+"""
+
+
+def _fuzzy_spec(tmp: Path, membership: str, n: int = 4, rulebase: Path | None = None) -> Path:
+    scenario = _scenario(tmp)
+    rb = rulebase or ROOT / "rulebases" / "paper.toml"
+    return _spec(tmp, FUZZY.format(rulebase=rb.as_posix(), scenario=scenario.as_posix(), n=n) + membership)
+
+
+def test_every_point_of_the_unit_cube_decodes_to_ordered_shapes_and_terms(tmp_path):
+    """Random and corner points (u in {0, 1}) of the space over both inputs and both outputs give
+    parameters that scikit-fuzzy's conventions accept (param_problem), inside their bounds, with
+    the terms' centres in file order."""
+    spec = _fuzzy_spec(tmp_path, "".join(f'[[membership]]\nvariable = "{v}"\nspread = 0.3\n' for v in
+                                          ("inputs.range_error", "inputs.heading_error", "outputs.v", "outputs.omega")))
+    loaded = read_spec(spec)
+    data = parse_toml((ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8"), "rb")
+    space = make_space(loaded.spec, data, str(spec))
+    names = [d.name for d in space.dimensions]
+    assert len(names) == (6 * 3 + 4) + (5 * 3 + 2 * 4) + 7 * 3 + 7 * 3   # trimf 3, trapmf 4 parameters
+    rng = np.random.default_rng(0)
+    points = [dict(zip(names, rng.uniform(size=len(names)))) for _ in range(300)]
+    points += [dict(zip(names, rng.integers(0, 2, size=len(names)).astype(float))) for _ in range(100)]
+    for point in points:
+        _, edits = space.decode(point)
+        values = {tuple(p[:2]) + (p[3], p[5]): v for p, v in edits}
+        for vs in space.variables:
+            terms = data[vs.group][vs.variable]["terms"]
+            centres = []
+            for t, term in terms.items():
+                params = [values[(vs.group, vs.variable, t, i)] for i in range(len(term["params"]))]
+                assert param_problem(term["shape"], params) == "", (t, params)
+                centres.append(params[1])
+                for n in vs.nodes:
+                    if n.term == t:
+                        assert n.low - 1e-12 <= params[n.index] <= n.high + 1e-12
+            assert centres == sorted(centres)
+
+
+def test_the_original_point_decodes_to_the_original_rule_base(tmp_path):
+    spec = _fuzzy_spec(tmp_path, '[[membership]]\nvariable = "outputs.omega"\nspread = 0.1\n')
+    data = parse_toml((ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8"), "rb")
+    space = make_space(read_spec(spec).spec, data, str(spec))
+    _, edits = space.decode(space.original())
+    for path, value in edits:
+        assert value == pytest.approx(data[path[0]][path[1]]["terms"][path[3]]["params"][path[5]], abs=1e-12)
+
+
+@pytest.mark.parametrize("extra, where, says", [
+    ('[[membership]]\nvariable = "inputs.heading_error"\nterms = ["ZZ"]\n', "membership[0].terms[0]", "has no term 'ZZ'"),
+    ('[[membership]]\nvariable = "inputs.nope"\n', "membership[0].variable", "nope"),
+    ('[[membership]]\nvariable = "outputs.omega"\nterms = ["Z"]\nbounds = { Z = [[-3, -3], [2, 4], [0, 1]] }\n',
+     "membership[0].bounds.Z[1]", "bounds break the order"),
+    ('[[gains]]\noption = "q[1]"\nlow = 1\nhigh = 2\n', "gains[0].option", "set the whole option"),
+])
+def test_a_spec_the_rule_base_refuses_is_a_located_error(tmp_path, extra, where, says):
+    spec = _fuzzy_spec(tmp_path, extra)
+    with pytest.raises(InputError) as exc:
+        tune(spec, tmp_path / "out", workers=1)
+    text = str(exc.value)
+    assert f"{spec}: {where}:" in text and says in text
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("body, where", [
+    ("[budget]\nevaluations = 0\n", "budget.evaluations"),
+    ("[objective]\nmetrics = { total_eror = 1.0 }\n", "objective.metrics.total_eror"),
+    ("[objective]\naggregate = \"median\"\n", "objective.aggregate"),
+    ("[[gains]]\noption = \"kx\"\nlow = 5\nhigh = 1\n", "gains[0]"),
+    ("[[gains]]\noption = \"kx\"\nlow = 0\nhigh = 1\nlog = true\n", "gains[0].low"),
+])
+def test_bad_spec_values_exit_2_with_the_key(tmp_path, body, where):
+    scenario = _scenario(tmp_path)
+    base = f'controller = "kanayama"\n[training]\nscenarios = ["{scenario.as_posix()}"]\n'
+    if "[[gains]]" not in body:
+        base += '[[gains]]\noption = "ky"\nlow = 1\nhigh = 100\n'
+    spec = _spec(tmp_path, base + body)
+    result = CliRunner().invoke(cli, ["tune", str(spec), "--out", str(tmp_path / "o"), "--workers", "1"])
+    assert result.exit_code == 2, result.output
+    assert f"{spec}: {where}:" in result.output and "Traceback" not in result.output
+
+
+KANAYAMA = """
+name = "{name}"
+controller = "kanayama"
+seed = 5
+[options]
+kx = 0.3
+ky = 3.0
+ktheta = 1.0
+[training]
+scenarios = ["{scenario}"]
+starts = 3
+[budget]
+evaluations = {n}
+[optimiser]
+sampler = "{sampler}"
+batch = 4
+[[gains]]
+option = "kx"
+low = 0.1
+high = 20.0
+log = true
+[[gains]]
+option = "ky"
+low = 1.0
+high = 300.0
+log = true
+"""
+
+
+def test_resume_continues_the_same_study(tmp_path):
+    """A second call with a larger budget keeps the first call's trials (same parameters, same
+    values) and adds trials up to the new budget; the same budget again runs nothing."""
+    spec = _spec(tmp_path, KANAYAMA.format(name="k", scenario=_scenario(tmp_path).as_posix(), n=8, sampler="cmaes"))
+    first, _ = tune(spec, tmp_path / "o", workers=1, write=False)
+    before = [(t.params, t.value) for t in first.study.trials]
+    second, _ = tune(spec, tmp_path / "o", workers=1, evaluations=12, write=False)
+    after = [(t.params, t.value) for t in second.study.trials]
+    assert len(before) == 8 and len(after) == 12 and after[:8] == before
+    third, _ = tune(spec, tmp_path / "o", workers=1, evaluations=12, write=False)
+    assert third.trials_run == 0 and len(third.study.trials) == 12
+
+
+def test_a_storage_of_another_study_is_refused(tmp_path):
+    scenario = _scenario(tmp_path).as_posix()
+    a = _spec(tmp_path, KANAYAMA.format(name="a", scenario=scenario, n=4, sampler="tpe"), "a.toml")
+    tune(a, tmp_path / "o", workers=1, write=False)
+    b = _spec(tmp_path, KANAYAMA.format(name="b", scenario=scenario, n=4, sampler="tpe"), "b.toml")
+    result = CliRunner().invoke(cli, ["tune", str(b), "--out", str(tmp_path / "o"), "--workers", "1"])
+    assert result.exit_code == 2 and "belongs to another study (a)" in result.output
+    changed = _spec(tmp_path, KANAYAMA.format(name="a", scenario=scenario, n=4, sampler="cmaes"), "a2.toml")
+    result = CliRunner().invoke(cli, ["tune", str(changed), "--out", str(tmp_path / "o"), "--workers", "1"])
+    assert result.exit_code == 2 and "made from a different spec" in result.output
+    (tmp_path / "junk.db").write_text("not sqlite", encoding="utf-8")
+    result = CliRunner().invoke(cli, ["tune", str(a), "--storage", str(tmp_path / "junk.db"), "--workers", "1"])
+    assert result.exit_code == 2 and "junk.db: not an SQLite file" in result.output
+
+
+def test_tuning_a_detuned_rule_base_recovers_most_of_the_loss_and_keeps_its_comments(tmp_path):
+    """The omega output terms of the paper's rule base pulled towards zero (a sluggish turn) lose
+    tracking; 36 CMA-ES trials over those terms win back at least half of the loss. The written
+    rule base holds every comment line of the detuned original, validates, and keeps every term
+    in order."""
+    text = (ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8")
+    detuned_terms = {"SN": [-13.0, -2.4, -0.9], "N": [-2.4, -0.9, 0.0], "P": [0.0, 0.9, 2.4], "BP": [0.9, 2.4, 13.0]}
+    lines = text.splitlines(keepends=True)
+    in_omega = False
+    for i, line in enumerate(lines):
+        in_omega = line.startswith("[outputs.omega]") or (in_omega and not line.startswith("["))
+        m = re.match(r"terms\.(\w+) = ", line)
+        if in_omega and m and m.group(1) in detuned_terms:
+            lines[i] = f'terms.{m.group(1)} = {{ shape = "trimf", params = {detuned_terms[m.group(1)]} }}  # detuned\n'
+    rb = tmp_path / "detuned.toml"
+    rb.write_text("".join(lines), encoding="utf-8")
+    loads(rb.read_text(encoding="utf-8"))
+    bounds = ("bounds = { SN = [[-13, -13], [-12, -1], [-9, 0]], N = [[-12, -1], [-9, 0], [0, 0]], "
+              "P = [[0, 0], [0, 9], [1, 12]], BP = [[0, 9], [1, 12], [13, 13]] }\n")
+    spec = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
+                       n=36, rulebase=rb)
+    original = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
+                           n=1)
+    good, _ = tune(original, tmp_path / "good", workers=1, write=False)
+    outcome, written = tune(spec, tmp_path / "out", workers=1)
+    lost = outcome.baseline - good.baseline
+    assert lost > 0.2 * good.baseline            # the detuning hurts
+    assert outcome.baseline - outcome.best >= 0.5 * lost, (good.baseline, outcome.baseline, outcome.best)
+    tuned = tmp_path / "out" / "detuned.tuned.toml"
+    assert tuned in written
+    out_text = tuned.read_text(encoding="utf-8")
+    comments = [ln.split("#", 1)[1] for ln in lines if "#" in ln]
+    for c in comments:
+        assert c in out_text
+    assert "objective: untuned" in out_text.lower() or "Training objective: untuned" in out_text
+    rb_tuned = loads(out_text)
+    omega = rb_tuned.outputs["omega"].terms
+    centres = [t.params[1] for t in omega.values()]
+    assert centres == sorted(centres)
+    for trial in outcome.study.trials:
+        _, edits = outcome.setup.space.decode(trial.params)
+        values: dict[str, list[float]] = {}
+        for path, v in edits:
+            values.setdefault(str(path[3]), []).append(v)
+        assert all(param_problem("trimf", p) == "" for p in values.values())
+        assert [values[t][1] for t in ("SN", "N", "P", "BP")] == sorted(values[t][1] for t in ("SN", "N", "P", "BP"))
+    assert (tmp_path / "out" / "convergence.png").stat().st_size > 1000
+    assert math.isfinite(outcome.best)
