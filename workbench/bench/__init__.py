@@ -39,6 +39,7 @@ SUITES: dict[str, str] = {
     "sweep": "workbench.bench.sweep:suite",
     "grade": "workbench.bench.grade:suite",
     "inputs": "workbench.bench.inputs:suite",
+    "tune": "workbench.bench.tune:suite",
 }
 
 
