@@ -58,10 +58,10 @@ batch = 6
 """
 
 
-def _fuzzy_spec(tmp: Path, membership: str, n: int = 4, rulebase: Path | None = None) -> Path:
+def _fuzzy_spec(tmp: Path, membership: str, n: int = 4, rulebase: Path | None = None, name: str = "spec.toml") -> Path:
     scenario = _scenario(tmp)
     rb = rulebase or ROOT / "rulebases" / "paper.toml"
-    return _spec(tmp, FUZZY.format(rulebase=rb.as_posix(), scenario=scenario.as_posix(), n=n) + membership)
+    return _spec(tmp, FUZZY.format(rulebase=rb.as_posix(), scenario=scenario.as_posix(), n=n) + membership, name)
 
 
 def test_every_point_of_the_unit_cube_decodes_to_ordered_shapes_and_terms(tmp_path):
@@ -216,7 +216,7 @@ def test_tuning_a_detuned_rule_base_recovers_most_of_the_loss_and_keeps_its_comm
     spec = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
                        n=36, rulebase=rb)
     original = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
-                           n=1)
+                           n=1, name="original.toml")
     good, _ = tune(original, tmp_path / "good", workers=1, write=False)
     outcome, written = tune(spec, tmp_path / "out", workers=1)
     lost = outcome.baseline - good.baseline
@@ -242,3 +242,12 @@ def test_tuning_a_detuned_rule_base_recovers_most_of_the_loss_and_keeps_its_comm
         assert [values[t][1] for t in ("SN", "N", "P", "BP")] == sorted(values[t][1] for t in ("SN", "N", "P", "BP"))
     assert (tmp_path / "out" / "convergence.png").stat().st_size > 1000
     assert math.isfinite(outcome.best)
+
+
+def test_the_shipped_specs_check(tmp_path):
+    """workbench check knows tuning specs: the shipped ones pass, a bad one is located (exit 2)."""
+    result = CliRunner().invoke(cli, ["check", *[str(p) for p in sorted((ROOT / "tuning").glob("*.toml"))]])
+    assert result.exit_code == 0, result.output
+    spec = _fuzzy_spec(tmp_path, '[[membership]]\nvariable = "inputs.heading_error"\nterms = ["Q"]\n')
+    result = CliRunner().invoke(cli, ["check", str(spec)])
+    assert result.exit_code == 2 and "membership[0].terms[0]: variable inputs.heading_error has no term 'Q'" in result.output

@@ -62,6 +62,10 @@ KINDS: dict[str, Kind] = {
                   lambda d: isinstance(d.get("scenario"), str) or "axes" in d or _names(d.get("controllers")),
                   "sweeps", "workbench.sweep.plan:check_file"),
     "exercise": Kind("an exercise ([exercise])", lambda d: "exercise" in d, "exercises", "workbench.exercise:check_file"),
+    "tuning": Kind("a tuning spec (controller = ..., [training], [[membership]] / [[gains]])",
+                   lambda d: isinstance(d.get("controller"), str) and
+                   any(k in d for k in ("training", "membership", "gains", "weights")),
+                   "tuning", "workbench.tune.study:check_file"),
 }
 
 

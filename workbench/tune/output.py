@@ -187,6 +187,31 @@ def write_outputs(outcome: Outcome, out: Path, pool: Pool) -> list[Path]:
     return written
 
 
+def best_table(outcome: Outcome) -> list[tuple[str, str, str]]:
+    """(parameter, untuned, tuned) of the best trial in the units of the files: whole terms'
+    parameter lists for membership functions, values for rule weights and gains."""
+    space = outcome.setup.space
+    options, edits = space.decode(outcome.best_point or {})
+    rows: list[tuple[str, str, str]] = []
+    terms: dict[tuple[str, str, str], dict[int, float]] = {}
+    for path, value in edits:
+        if path[0] == "rules":
+            before = space.rulebase["rules"][int(path[1])].get("weight", 1.0)  # type: ignore[index]
+            rows.append((f"rules[{path[1]}].weight", f"{before:.4g}", f"{value:.4g}"))
+        else:
+            terms.setdefault((str(path[0]), str(path[1]), str(path[3])), {})[int(path[5])] = float(value)
+    for (group, var, term), values in terms.items():
+        old = space.rulebase[group][var]["terms"][term]["params"]  # type: ignore[index]
+        new = [values.get(i, float(p)) for i, p in enumerate(old)]
+        rows.append((f"{group}.{var}.{term}", "[" + ", ".join(f"{float(p):.4g}" for p in old) + "]",
+                     "[" + ", ".join(f"{p:.4g}" for p in new) + "]"))
+    for name, g in space.gains:
+        key = name.split("[")[0]
+        before = space.base_options.get(key, "default")
+        rows.append((name, str(before), str(options[key])))
+    return rows
+
+
 def report_md(outcome: Outcome, objectives: dict[str, float], files: list[str], per_run: np.ndarray | None) -> str:
     """The study's small report (Markdown)."""
     setup, s = outcome.setup, outcome.setup.spec.spec
@@ -208,8 +233,8 @@ def report_md(outcome: Outcome, objectives: dict[str, float], files: list[str], 
                   f"(median per-run score {np.median(per_run[0]):.4g} → {np.median(per_run[1]):.4g}).", ""]
     lines += ["![convergence](convergence.png)", ""]
     if outcome.best_point:
-        lines += ["## Best parameters", "", "| parameter | value |", "|---|---|"]
-        lines += [f"| {k} | {v:.6g} |" for k, v in outcome.best_point.items()] + [""]
+        lines += ["## Best parameters", "", "| parameter | untuned | tuned |", "|---|---|---|"]
+        lines += [f"| {name} | {before} | {after} |" for name, before, after in best_table(outcome)] + [""]
     if "diff/diff.md" in files:
         lines += ["## Rule base: untuned → tuned", "", "See [diff/diff.md](diff/diff.md) (membership overlays).", ""]
         lines += [f"![{Path(f).stem}]({f})" for f in files if f.startswith("diff/") and f.endswith(".png")] + [""]

@@ -68,6 +68,10 @@ from workbench.files import Definition, Name, parse_toml, read_user_file, sha256
 MAX_CASES = 2000
 
 
+def _no_disturbance() -> list[dict[str, Any]]:
+    return [{}]
+
+
 class RunSet(Definition):
     """A set of runs: scenarios × start poses × disturbances."""
 
@@ -78,7 +82,7 @@ class RunSet(Definition):
     heading: float = Field(math.pi, ge=0, le=math.pi, description="random heading within ± this of the reference heading [rad]")
     base_start: bool = Field(True, description="also run from the scenario's own start pose")
     poses: list[list[float]] = Field(default_factory=list, max_length=1000, description="explicit start poses [x, y, theta]")
-    disturbances: list[dict[str, Any]] = Field(default_factory=lambda: [{}], min_length=1, max_length=10,
+    disturbances: list[dict[str, Any]] = Field(default_factory=_no_disturbance, min_length=1, max_length=10,
                                                description="disturbance tables ({} = none)")
     seed: int | None = Field(None, ge=0, description="seed of the random starts (default: derived from the spec seed)")
 

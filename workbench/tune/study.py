@@ -202,10 +202,10 @@ def run_study(setup: Setup, out: str | Path, pool: Pool, *, storage: str | Path 
     study = optuna.create_study(study_name=s.name, storage=store, direction="minimize", sampler=_sampler(setup),
                                 load_if_exists=True)
     notes: list[str] = []
-    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING, TrialState.WAITING)):
-        if t.state == TrialState.RUNNING:   # a call that was stopped mid-batch: those trials did not finish
-            study.tell(t.number, state=TrialState.FAIL)
-            notes.append(f"trial {t.number} was interrupted by an earlier call; marked failed")
+    for stale in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        # a call that was stopped mid-batch: those trials did not finish
+        study.tell(stale.number, state=TrialState.FAIL)
+        notes.append(f"trial {stale.number} was interrupted by an earlier call; marked failed")
     if not study.user_attrs:
         study.set_user_attr("key", setup.key)
         study.set_user_attr("spec", str(setup.spec.path))
@@ -297,3 +297,10 @@ def _storage_delete(path: Path, name: str) -> None:
             optuna.delete_study(study_name=name, storage=f"sqlite:///{path.resolve()}")
     except Exception as exc:   # not a storage we can open: refused, nothing deleted
         raise InputError(Problem(str(path), "", f"not an Optuna study storage ({type(exc).__name__}); nothing deleted")) from None
+
+
+def check_file(path: Path) -> list[Problem]:
+    """``workbench check`` for tuning specs: the spec, the files and runs it names, its search
+    space and the untuned controller, as :func:`prepare` checks them (nothing runs)."""
+    prepare(path)
+    return []
