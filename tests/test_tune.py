@@ -194,54 +194,66 @@ def test_a_storage_of_another_study_is_refused(tmp_path):
     assert result.exit_code == 2 and "junk.db: not an SQLite file" in result.output
 
 
-def test_tuning_a_detuned_rule_base_recovers_most_of_the_loss_and_keeps_its_comments(tmp_path):
-    """The omega output terms of the paper's rule base pulled towards zero (a sluggish turn) lose
-    tracking; 36 CMA-ES trials over those terms win back at least half of the loss. The written
-    rule base holds every comment line of the detuned original, validates, and keeps every term
-    in order."""
-    text = (ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8")
-    detuned_terms = {"SN": [-13.0, -2.4, -0.9], "N": [-2.4, -0.9, 0.0], "P": [0.0, 0.9, 2.4], "BP": [0.9, 2.4, 13.0]}
+V_TERMS = ("S", "M", "F", "VF", "VVF")
+
+
+def _v_variant(text: str, factor: float) -> tuple[str, dict[str, list[float]]]:
+    """The rule base with the speed terms S … VVF scaled by ``factor`` (each line marked), and the
+    original parameters of those terms."""
     lines = text.splitlines(keepends=True)
-    in_omega = False
+    original: dict[str, list[float]] = {}
+    in_v = False
     for i, line in enumerate(lines):
-        in_omega = line.startswith("[outputs.omega]") or (in_omega and not line.startswith("["))
-        m = re.match(r"terms\.(\w+) = ", line)
-        if in_omega and m and m.group(1) in detuned_terms:
-            lines[i] = f'terms.{m.group(1)} = {{ shape = "trimf", params = {detuned_terms[m.group(1)]} }}  # detuned\n'
+        in_v = line.startswith("[outputs.v]") or (in_v and not line.startswith("["))
+        m = re.match(r'terms\.(\w+) = \{ shape = "trimf", params = \[(.*)\] \}', line)
+        if in_v and m and m.group(1) in V_TERMS:
+            params = [float(x) for x in m.group(2).split(",")]
+            original[m.group(1)] = params
+            lines[i] = f'terms.{m.group(1)} = {{ shape = "trimf", params = {[p * factor for p in params]} }}  # detuned\n'
+    return "".join(lines), original
+
+
+def test_tuning_a_detuned_rule_base_recovers_most_of_the_loss_and_keeps_its_comments(tmp_path):
+    """The paper rule base's speed terms S … VVF scaled by 0.5 (a robot too slow to catch the
+    reference) about double the tracking error on a 6 s run from two random starts. 24 CMA-ES
+    trials over those five terms, each parameter within [0.3, 1.0] × its designed value (so the
+    designed shapes sit in a corner of the box, not at its centre), win back at least 60 % of
+    the loss. The written rule base holds every comment of the detuned original, validates, and
+    every trial's shapes and term centres are in order."""
+    text = (ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8").replace("lookup_refinement = 32",
+                                                                                   "lookup_refinement = 4")
+    detuned, original = _v_variant(text, 0.5)
+    (tmp_path / "designed.toml").write_text(text, encoding="utf-8")
     rb = tmp_path / "detuned.toml"
-    rb.write_text("".join(lines), encoding="utf-8")
-    loads(rb.read_text(encoding="utf-8"))
-    bounds = ("bounds = { SN = [[-13, -13], [-12, -1], [-9, 0]], N = [[-12, -1], [-9, 0], [0, 0]], "
-              "P = [[0, 0], [0, 9], [1, 12]], BP = [[0, 9], [1, 12], [13, 13]] }\n")
-    spec = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
-                       n=36, rulebase=rb)
-    original = _fuzzy_spec(tmp_path, f'[[membership]]\nvariable = "outputs.omega"\nterms = ["SN", "N", "P", "BP"]\n{bounds}',
-                           n=1, name="original.toml")
-    good, _ = tune(original, tmp_path / "good", workers=1, write=False)
+    rb.write_text(detuned, encoding="utf-8")
+    bounds = ", ".join(f"{t} = {[[round(0.3 * p, 6), round(p, 6)] for p in original[t]]}" for t in V_TERMS)
+    membership = f'[[membership]]\nvariable = "outputs.v"\nterms = {list(V_TERMS)}\nbounds = {{ {bounds} }}\n'.replace("'", '"')
+    spec = _fuzzy_spec(tmp_path, membership, n=24, rulebase=rb)
+    reference = _fuzzy_spec(tmp_path, membership, n=1, rulebase=tmp_path / "designed.toml", name="designed.spec.toml")
+    good, _ = tune(reference, tmp_path / "good", workers=1, write=False)
     outcome, written = tune(spec, tmp_path / "out", workers=1)
     lost = outcome.baseline - good.baseline
-    assert lost > 0.2 * good.baseline            # the detuning hurts
-    assert outcome.baseline - outcome.best >= 0.5 * lost, (good.baseline, outcome.baseline, outcome.best)
+    assert lost > 0.5 * good.baseline, (good.baseline, outcome.baseline)   # the detuning hurts
+    assert outcome.baseline - outcome.best >= 0.6 * lost, (good.baseline, outcome.baseline, outcome.best)
     tuned = tmp_path / "out" / "detuned.tuned.toml"
     assert tuned in written
     out_text = tuned.read_text(encoding="utf-8")
-    comments = [ln.split("#", 1)[1] for ln in lines if "#" in ln]
-    for c in comments:
-        assert c in out_text
-    assert "objective: untuned" in out_text.lower() or "Training objective: untuned" in out_text
-    rb_tuned = loads(out_text)
-    omega = rb_tuned.outputs["omega"].terms
-    centres = [t.params[1] for t in omega.values()]
-    assert centres == sorted(centres)
+    for line in detuned.splitlines():
+        if "#" in line:
+            assert line.split("#", 1)[1] in out_text, line
+    assert f"Training objective: untuned {outcome.baseline:.6g}, tuned {outcome.best:.6g}." in out_text
+    v = loads(out_text).outputs["v"].terms
+    assert [t.params[1] for t in v.values()] == sorted(t.params[1] for t in v.values())
     for trial in outcome.study.trials:
         _, edits = outcome.setup.space.decode(trial.params)
         values: dict[str, list[float]] = {}
-        for path, v in edits:
-            values.setdefault(str(path[3]), []).append(v)
+        for path, value in edits:
+            values.setdefault(str(path[3]), []).append(value)
         assert all(param_problem("trimf", p) == "" for p in values.values())
-        assert [values[t][1] for t in ("SN", "N", "P", "BP")] == sorted(values[t][1] for t in ("SN", "N", "P", "BP"))
+        assert [values[t][1] for t in V_TERMS] == sorted(values[t][1] for t in V_TERMS)
+        for t in V_TERMS:
+            assert all(0.3 * o - 1e-9 <= x <= o + 1e-9 for x, o in zip(values[t], original[t]))
     assert (tmp_path / "out" / "convergence.png").stat().st_size > 1000
-    assert math.isfinite(outcome.best)
 
 
 def test_the_shipped_specs_check(tmp_path):

@@ -25,8 +25,15 @@ def plot_convergence(ax: Any, numbers: Sequence[int], values: Sequence[float], b
         artists.append(ax.axhline(baseline, color="C3", ls="--", lw=1.2, label=f"untuned {baseline:.4g}"))
     ax.set_xlabel("trial")
     ax.set_ylabel(label)
-    if ok.any() and np.nanmax(v[ok]) > 20 * max(np.nanmin(v[ok]), 1e-12) and np.nanmin(v[ok]) > 0:
-        ax.set_yscale("log")
+    if ok.any():   # trials far worse than the untuned controller would flatten the curve: cut, and say so
+        low = float(np.nanmin(v[ok]))
+        ref = baseline if np.isfinite(baseline) else float(np.nanmedian(v[ok]))
+        top = max(ref, low) + max(1.5 * (max(ref, low) - low), 0.5 * abs(max(ref, low)))
+        above = int(np.sum(v[ok] > top))
+        if above:
+            ax.set_ylim(low - 0.05 * (top - low), top)
+            ax.text(0.01, 0.98, f"{above} trial(s) above the axis", transform=ax.transAxes, va="top", fontsize=8,
+                    color="0.4")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     return artists
