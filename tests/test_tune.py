@@ -263,3 +263,58 @@ def test_the_shipped_specs_check(tmp_path):
     spec = _fuzzy_spec(tmp_path, '[[membership]]\nvariable = "inputs.heading_error"\nterms = ["Q"]\n')
     result = CliRunner().invoke(cli, ["check", str(spec)])
     assert result.exit_code == 2 and "membership[0].terms[0]: variable inputs.heading_error has no term 'Q'" in result.output
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--evaluations", "0"], "argument --evaluations: must be >= 1, got 0"),
+    (["--seconds", "-1"], "argument --seconds: must be a number >= 0"),
+    (["--workers", "0"], "argument --workers: must be >= 1"),
+])
+def test_bad_arguments_exit_2_before_anything_runs(tmp_path, args, says):
+    spec = _spec(tmp_path, KANAYAMA.format(name="k", scenario=_scenario(tmp_path).as_posix(), n=4, sampler="tpe"))
+    result = CliRunner().invoke(cli, ["tune", str(spec), "--out", str(tmp_path / "o"), *args])
+    assert result.exit_code == 2 and says in result.output, result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_storage_folder_is_refused(tmp_path):
+    spec = _spec(tmp_path, KANAYAMA.format(name="k", scenario=_scenario(tmp_path).as_posix(), n=4, sampler="tpe"))
+    (tmp_path / "d").mkdir()
+    result = CliRunner().invoke(cli, ["tune", str(spec), "--storage", str(tmp_path / "d"), "--workers", "1"])
+    assert result.exit_code == 2 and "is a folder" in result.output
+
+
+def test_tuned_mpc_settings_keep_the_settings_file_and_validate(tmp_path):
+    """An MPC study tuning one weight (Q[1]) writes settings/mpc.toml back with every comment and
+    the tuned weight in place; the file passes workbench check."""
+    scenario = _scenario(tmp_path, duration=3.0).as_posix()
+    spec = _spec(tmp_path, f'''
+name = "m"
+controller = "mpc"
+seed = 2
+[options]
+settings = "{(ROOT / "settings" / "mpc.toml").as_posix()}"
+q = [1.0, 40.0, 0.1]
+[training]
+scenarios = ["{scenario}"]
+[budget]
+evaluations = 4
+[optimiser]
+sampler = "tpe"
+[[gains]]
+option = "q[1]"
+low = 1.0
+high = 200.0
+log = true
+''')
+    outcome, written = tune(spec, tmp_path / "o", workers=1)
+    tuned = tmp_path / "o" / "mpc.tuned.toml"
+    assert tuned in written
+    text = tuned.read_text(encoding="utf-8")
+    for line in (ROOT / "settings" / "mpc.toml").read_text(encoding="utf-8").splitlines():
+        if "#" in line:
+            assert line.split("#", 1)[1] in text
+    data = parse_toml(text, "tuned")
+    assert data["mpc"]["q"][1] == pytest.approx(outcome.best_point["q[1]"])
+    assert data["mpc"]["q"][0] == 1.0 and data["mpc"]["horizon"] == 4
+    assert CliRunner().invoke(cli, ["check", str(tuned)]).exit_code == 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+from workbench.errors import InputError, Problem
 from workbench.files import check_writable_dir, slug
 from workbench.tune.evaluate import Pool
 from workbench.tune.output import write_outputs
@@ -28,6 +29,8 @@ def tune(spec: str | Path, out: str | Path | None = None, *, storage: str | Path
     """Run (or continue) the study of ``spec`` into ``out`` (default ``runs/tune/<name>``); returns
     what it did and the files it wrote."""
     check_budget(evaluations, seconds)
+    if workers is not None and workers < 1:
+        raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
     setup = prepare(spec)
     folder = Path(out) if out is not None else default_out(setup.spec.spec.name)
     check_writable_dir(folder)

@@ -117,6 +117,8 @@ def _storage(path: Path, setup: Setup) -> Any:
     import optuna
 
     source = str(path)
+    if path.is_dir():
+        raise InputError(Problem(source, "", "is a folder; --storage names the study's SQLite file"))
     if path.exists():
         with path.open("rb") as fh:
             head = fh.read(16)
@@ -276,6 +278,8 @@ def open_storage(setup: Setup, out: str | Path, storage: str | Path | None, fres
     """The checked Optuna storage of ``setup`` (see :func:`_storage`); ``fresh`` deletes this
     spec's study in it first."""
     path = storage_path(out, storage)
+    if path.is_dir():
+        raise InputError(Problem(str(path), "", "is a folder; --storage names the study's SQLite file"))
     if fresh and path.exists():
         _storage_delete(path, setup.spec.spec.name)
     path.parent.mkdir(parents=True, exist_ok=True)
