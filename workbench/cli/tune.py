@@ -57,3 +57,23 @@ def tune(spec: Path, out: Path | None, storage: Path | None, scheduler: str | No
                f"{outcome.baseline:.6g}, best {outcome.best:.6g} ({len(outcome.study.trials)} trials stored)")
     for path in written:
         click.echo(f"wrote {path}")
+
+
+@cli.command("paper-setup")
+@click.option("--evaluations", "-n", type=int, default=200, show_default=True, help="Setups to try.")
+@click.option("--seed", type=int, default=16, show_default=True)
+@click.option("--workers", type=int, default=None, help="Local worker processes (default: one per core); 1 runs in-process.")
+@click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
+              help="Output folder (default runs/tune/paper_setup).")
+def paper_setup(evaluations: int, seed: int, workers: int | None, out: Path | None) -> None:
+    """Does any reading of the paper's setup (start pose, Ts, Eq. 19 feedforward, error
+    definition) give its Table 4 numbers (fuzzy 27.02, MPC 37.50) to within 10 %? Searches
+    that space with TPE, the controllers fixed; writes setups.csv and report.md."""
+    from workbench.tune.report import paper_setup_report
+
+    written, verdict = paper_setup_report(evaluations, seed, workers, out,
+                                          progress=lambda n, best: click.echo(f"{n} setups, closest miss {best * 100:.1f} %",
+                                                                              err=True))
+    click.echo(verdict)
+    for path in written:
+        click.echo(f"wrote {path}")
