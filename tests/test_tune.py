@@ -21,6 +21,7 @@ from workbench.fuzzy.membership import param_problem
 from workbench.tune.space import make_space
 from workbench.tune.spec import read_spec
 from workbench.tune.run import tune
+from tests.conftest import write_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,9 +35,7 @@ def _scenario(tmp: Path, duration: float = 6.0) -> Path:
 
 
 def _spec(tmp: Path, body: str, name: str = "spec.toml") -> Path:
-    path = tmp / name
-    path.write_text(body, encoding="utf-8")
-    return path
+    return write_scenario(tmp, body, name)   # any text file: a spec here
 
 
 FUZZY = """
