@@ -146,8 +146,11 @@ def verdict(trials: list[SetupTrial], tolerance: float = 0.10) -> str:
         s = hits[0]
         return head + (f"{len(hits)} setup(s) give both numbers to within {tolerance * 100:.0f} %; the closest: start "
                        f"({s.pose[0]:.3f}, {s.pose[1]:.3f}, {s.pose[2]:.3f}), Ts = {s.ts:g} s, {s.feedforward}, "
-                       f"{s.definition}: fuzzy {s.fuzzy:.2f}, MPC {s.mpc:.2f} (miss {s.miss * 100:.1f} %). A match found "
-                       "by searching the start pose is not evidence that the paper used it: many setups were tried.")
+                       f"{s.definition}: fuzzy {s.fuzzy:.2f}, MPC {s.mpc:.2f} (miss {s.miss * 100:.1f} %). Readings among the "
+                       f"matches: Ts {sorted({f'{h.ts:g}' for h in hits})} s, feedforward "
+                       f"{sorted({h.feedforward for h in hits})}, error {sorted({h.definition for h in hits})}. A match is "
+                       "not evidence that the paper used that setup: the start pose alone has three free coordinates "
+                       "against two target numbers, so matching setups are expected to exist, and many were tried.")
     s = best[0]
     return head + (f"No setup found gives both to within {tolerance * 100:.0f} %; the closest: start ({s.pose[0]:.3f}, "
                    f"{s.pose[1]:.3f}, {s.pose[2]:.3f}), Ts = {s.ts:g} s, {s.feedforward}, {s.definition}: fuzzy "

@@ -12,7 +12,7 @@ from workbench.errors import InputError, Problem
 from workbench.files import check_writable_dir, write_text_atomic
 from workbench.manifest import library_versions
 from workbench.tune.evaluate import Pool
-from workbench.tune.inverse import best_rows, search, table, verdict
+from workbench.tune.inverse import SetupTrial, best_rows, search, table, verdict
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -31,6 +31,11 @@ def paper_setup_report(evaluations: int, seed: int, workers: int | None, out: Pa
     with Pool(workers) as pool:
         trials = search(ROOT / "scenarios" / "paper.toml", ROOT / "rulebases" / "paper.toml",
                         ROOT / "settings" / "mpc.toml", evaluations, seed, pool, progress=progress)
+    return write_paper_setup(folder, trials, seed)
+
+
+def write_paper_setup(folder: Path, trials: list[SetupTrial], seed: int) -> tuple[list[Path], str]:
+    """Write ``setups.csv`` and ``report.md`` of a finished search into ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     rows = table(trials)
     buf = io.StringIO()
