@@ -317,3 +317,14 @@ log = true
     assert data["mpc"]["q"][1] == pytest.approx(outcome.best_point["q[1]"])
     assert data["mpc"]["q"][0] == 1.0 and data["mpc"]["horizon"] == 4
     assert CliRunner().invoke(cli, ["check", str(tuned)]).exit_code == 0
+
+
+def test_a_wall_time_budget_stops_asking_for_trials(tmp_path):
+    """With --seconds already spent after the untuned evaluation no trial is asked for; the
+    study is still written and a later call without the limit continues it."""
+    spec = _spec(tmp_path, KANAYAMA.format(name="k", scenario=_scenario(tmp_path).as_posix(), n=4, sampler="tpe"))
+    outcome, _ = tune(spec, tmp_path / "o", workers=1, seconds=1e-9, write=False)
+    assert outcome.trials_run == 0 and [t.state.name for t in outcome.study.trials] == ["WAITING"]   # the untuned point, queued
+    assert math.isnan(outcome.best) and outcome.best_point is None
+    again, _ = tune(spec, tmp_path / "o", workers=1, write=False)
+    assert again.trials_run == 4 and again.study.trials[0].params == {"kx": 0.3, "ky": 3.0}
