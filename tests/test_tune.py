@@ -328,3 +328,22 @@ def test_a_wall_time_budget_stops_asking_for_trials(tmp_path):
     assert math.isnan(outcome.best) and outcome.best_point is None
     again, _ = tune(spec, tmp_path / "o", workers=1, write=False)
     assert again.trials_run == 4 and again.study.trials[0].params == {"kx": 0.3, "ky": 3.0}
+
+
+def test_rule_weights_decode_into_a_valid_rule_base_and_bad_indices_are_located(tmp_path):
+    from workbench.sweep.files import rulebase_variant
+
+    text = (ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8")
+    data = parse_toml(text, "rb")
+    spec = _fuzzy_spec(tmp_path, "[[weights]]\nrules = [0, 13]\nlow = 0.25\nhigh = 0.75\n")
+    space = make_space(read_spec(spec).spec, data, str(spec))
+    assert [d.name for d in space.dimensions] == ["rules[0].weight", "rules[13].weight"]
+    assert space.original() is None            # the file's weights (1.0) lie outside [0.25, 0.75]
+    _, edits = space.decode({"rules[0].weight": 0.3, "rules[13].weight": 0.7})
+    assert edits == [(["rules", 0, "weight"], 0.3), (["rules", 13, "weight"], 0.7)]
+    rb = loads(rulebase_variant(text, edits, "t")[0])
+    assert [r.weight for r in rb.rules] == [0.3] + [1.0] * 12 + [0.7]
+    bad = _fuzzy_spec(tmp_path, "[[weights]]\nrules = [14]\n", name="bad.toml")
+    with pytest.raises(InputError) as exc:
+        make_space(read_spec(bad).spec, data, str(bad))
+    assert f"{bad}: weights[0].rules[0]: no rule 14: the rule base has 14 rules (0 … 13)" in str(exc.value)
