@@ -1,30 +1,41 @@
 """Mutation testing of the workbench's core modules with mutmut, one module at a time.
 
-    python tools/mutation.py                      # every core module (see pyproject.toml)
+    python tools/mutation.py                      # every core module (tools/mutation.toml)
     python tools/mutation.py -m kinematics        # one module (repeat -m for more)
     python tools/mutation.py --rev a75285e        # the same, on the code and tests of a commit
     python tools/mutation.py --list               # the modules and their focused tests
+    python tools/mutation.py --table              # the scores of the last runs, as a Markdown table
 
-Each module of ``[tool.workbench.mutation.modules]`` in ``pyproject.toml`` names its source file
-and a focused test selection (test files and the module's own doctests). For each module the
-script copies the project into ``.mutation/<tag>/<module>/`` (``<tag>`` is ``worktree`` or the
-revision), writes a ``[tool.mutmut]`` table that mutates that one file and runs that selection,
-and runs ``mutmut run`` there; mutmut forks one child per mutant and runs only the tests of the
-selection that call the mutated function, fastest first, stopping at the first failure. The
-score is killed / total, where "killed" includes timeouts and mutants no test covers count as
-survivors. Every surviving mutant is printed as a diff (by name only with ``--quiet``);
-``docs/testing.md`` lists the accepted
-(equivalent) survivors with the reason each cannot be killed.
+Each module of ``[modules]`` in ``tools/mutation.toml`` names its source file and a focused test
+selection (test files or globs of them, node ids, the module itself for its doctests). For each
+module the script copies the project into ``.mutation/<tag>/<module>/`` (``<tag>`` is
+``worktree`` or the revision), writes a ``[tool.mutmut]`` table that mutates that one file and
+runs that selection, and runs ``mutmut run`` there; mutmut forks one child per mutant and runs
+only the tests of the selection that call the mutated function, fastest first, stopping at the
+first failure. The score is killed / total, where "killed" includes timeouts, and mutants no
+test covers count as survivors.
 
-The summary of a run is written to ``.mutation/<tag>/summary.json``. Not part of CI's default
-run: a whole pass takes the better part of an hour on two cores.
+Every surviving mutant is either listed as equivalent in ``tools/mutation.toml`` (the function,
+the mutated line and the reason no test can tell it from the original) or printed as
+*unexplained*, with its diff (``--quiet``: its mutated line only). ``--suggest`` prints a
+``[[modules.M.equivalent]]`` entry per unexplained survivor, to fill in with the reason once it is
+shown to be equivalent. Equivalent entries that match no survivor any more are reported as stale.
+
+The summary of a run (scores, survivors with their diffs, wall time, commit, load) is written to
+``.mutation/<tag>/summary.json``. Not part of CI's default run: a whole pass takes hours on two
+shared cores; one module takes one to twenty minutes.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import datetime
+import difflib
+import glob
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -35,23 +46,46 @@ import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+CONFIG = Path(__file__).with_suffix(".toml")
 
-#: mutmut's result words → our three classes.
+#: mutmut's result words → our classes.
 KILLED = {"killed", "timeout", "caught by type check", "segfault"}
 SURVIVED = {"survived", "no tests"}
+_MUTANT = re.compile(r"^(?P<func>.+)__mutmut_(?P<n>\d+|orig)$")
 
 
-def load_config(pyproject: Path) -> dict:
-    """The ``[tool.workbench.mutation]`` table of ``pyproject``."""
-    data = tomllib.loads(pyproject.read_text(encoding="utf-8"))
+def fail(message: str) -> None:
+    """One line on stderr and exit status 2."""
+    print(f"error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def load_config(path: Path = CONFIG) -> dict:
+    """The mutation configuration (``tools/mutation.toml``), with its module tables checked."""
     try:
-        return data["tool"]["workbench"]["mutation"]
-    except KeyError:
-        sys.exit(f"error: {pyproject}: tool.workbench.mutation: required table is missing")
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        fail(f"{path}: {exc}")
+    modules = data.get("modules")
+    if not isinstance(modules, dict) or not modules:
+        fail(f"{path}: modules: required table is missing")
+    for name, spec in modules.items():
+        for key in ("source", "tests"):
+            if key not in spec:
+                fail(f"{path}: modules.{name}.{key}: required")
+        for i, eq in enumerate(spec.get("equivalent", [])):
+            missing = [k for k in ("function", "change", "reason") if not str(eq.get(k, "")).strip()]
+            if missing:
+                fail(f"{path}: modules.{name}.equivalent[{i}]: {', '.join(missing)} required")
+    return data
 
 
 def toml_list(values: list[str]) -> str:
     return "[" + ", ".join(json.dumps(v) for v in values) + "]"
+
+
+def git(*args: str) -> str:
+    return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True, check=True).stdout.strip()
 
 
 def export_tree(rev: str | None, dest: Path, copy: list[str]) -> None:
@@ -65,24 +99,40 @@ def export_tree(rev: str | None, dest: Path, copy: list[str]) -> None:
             elif src.exists():
                 shutil.copy2(src, dest / name)
         return
+    present = [c for c in copy if subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{rev}:{c}"],
+                                                 capture_output=True).returncode == 0]
     with tempfile.TemporaryFile() as fh:
-        subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev, *copy], stdout=fh, check=True)
+        subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev, *present], stdout=fh, check=True)
         fh.seek(0)
         with tarfile.open(fileobj=fh) as tar:
             tar.extractall(dest, filter="data")
 
 
-def prepare(module: str, spec: dict, cfg: dict, rev: str | None, work: Path) -> list[str]:
+def select_tests(patterns: list[str], work: Path) -> list[str]:
+    """The entries of ``patterns`` that exist in ``work``: globs expanded (sorted), node ids and
+    files kept when their file exists, options (``-k …``) kept as they are."""
+    out: list[str] = []
+    for p in patterns:
+        if p.startswith("-"):
+            out.append(p)
+        elif any(ch in p for ch in "*?["):
+            out += sorted(str(Path(f).relative_to(work)) for f in glob.glob(str(work / p)))
+        elif (work / p.split("::")[0]).exists():
+            out.append(p)
+    return list(dict.fromkeys(out))
+
+
+def prepare(module: str, spec: dict, cfg: dict, rev: str | None, work: Path) -> list[str] | None:
     """A fresh copy of the project in ``work`` configured to mutate ``module``; returns the
-    focused tests that exist there."""
+    focused tests that exist there, or None when the source does not exist at ``rev``."""
     if work.exists():
         shutil.rmtree(work)
     copy = list(dict.fromkeys(["pyproject.toml", "workbench", "tests", *cfg.get("also_copy", [])]))
     export_tree(rev, work, copy)
     source = spec["source"]
     if not (work / source).exists():
-        sys.exit(f"error: {module}: source {source} does not exist at {rev or 'the work tree'}")
-    tests = [t for t in spec["tests"] if t.startswith("-") or (work / t.split("::")[0]).exists()]
+        return None
+    tests = select_tests(spec["tests"], work)
     pyproject = work / "pyproject.toml"
     text = pyproject.read_text(encoding="utf-8")
     if "[tool.mutmut]" in text:   # a project's own table would shadow ours
@@ -124,33 +174,143 @@ def results(work: Path) -> dict[str, str]:
     return found
 
 
-def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, jobs: int, show: bool) -> dict:
+def function_of(mutant: str) -> str:
+    """``workbench.m.x_f__mutmut_3`` → ``f``; ``workbench.m.xǁCǁg__mutmut_1`` → ``C.g``."""
+    last = mutant.rsplit(".", 1)[-1]
+    m = _MUTANT.match(last)
+    func = m.group("func") if m else last
+    if func.startswith("xǁ"):
+        return ".".join(func[2:].split("ǁ"))
+    return func.removeprefix("x_")
+
+
+def mutant_diffs(work: Path, source: str, names: list[str]) -> dict[str, str]:
+    """The unified diff of each mutant in ``names`` against its original function, read from the
+    mutated copy mutmut writes (``mutants/<source>``): the same text ``mutmut show`` prints,
+    without one mutmut start per mutant."""
+    path = work / "mutants" / source
+    if not names or not path.exists():
+        return {}
+    text = path.read_text(encoding="utf-8")
+    funcs: dict[str, str] = {}
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _MUTANT.match(node.name):
+            lines = text.splitlines()[node.lineno - 1:node.end_lineno]
+            indent = len(lines[0]) - len(lines[0].lstrip())
+            funcs[node.name] = "\n".join(line[indent:] for line in lines)
+    module = source.removesuffix(".py").replace("/", ".")
+    out = {}
+    for name in names:
+        short = name.removeprefix(module + ".")
+        m = _MUTANT.match(short)
+        if not m or short not in funcs or f"{m.group('func')}__mutmut_orig" not in funcs:
+            continue
+        orig = funcs[f"{m.group('func')}__mutmut_orig"].replace("__mutmut_orig", "", 1)
+        mutated = funcs[short].replace(f"__mutmut_{m.group('n')}", "", 1)
+        out[name] = "".join(difflib.unified_diff(orig.splitlines(True), mutated.splitlines(True), source, source, n=1))
+    return out
+
+
+def change_of(diff: str) -> str:
+    """The mutated line(s) of a diff, stripped and joined by " / " (how equivalents are named)."""
+    return " / ".join(line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++"))
+
+
+def classify(survived: list[str], diffs: dict[str, str], spec: dict) -> tuple[dict[str, str], list[str], list[dict]]:
+    """(survivor → reason for the equivalent ones, unexplained survivors, stale equivalent entries)."""
+    entries = spec.get("equivalent", [])
+    used = [False] * len(entries)
+    equivalent: dict[str, str] = {}
+    for name in survived:
+        func, change = function_of(name), change_of(diffs.get(name, ""))
+        for i, eq in enumerate(entries):
+            if eq["function"] == func and " ".join(eq["change"].split()) == " ".join(change.split()):
+                equivalent[name] = eq["reason"]
+                used[i] = True
+                break
+    unexplained = [n for n in survived if n not in equivalent]
+    return equivalent, unexplained, [e for e, u in zip(entries, used) if not u]
+
+
+def revision(rev: str | None) -> dict:  # type: ignore[return]
+    """The commit measured and whether the work tree differed from it."""
+    try:
+        if rev is not None:
+            return {"commit": git("rev-parse", f"{rev}^{{commit}}"), "dirty": False}
+        return {"commit": git("rev-parse", "HEAD"), "dirty": bool(git("status", "--porcelain", "--", "workbench", "tests"))}
+    except subprocess.CalledProcessError:
+        fail(f"argument --rev: {rev!r} is not a commit of {ROOT}")
+
+
+def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, jobs: int, quiet: bool) -> dict:
     work = base / module
     tests = prepare(module, spec, cfg, rev, work)
+    if tests is None:
+        print(f"== {module}: {spec['source']} does not exist at {rev or 'the work tree'}", flush=True)
+        return {"module": module, "source": spec["source"], "absent": True}
     print(f"== {module}: {spec['source']} against {len(tests)} test selection(s)", flush=True)
+    load = os.getloadavg()[0]
+    started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
     proc = mutmut(work, "run", "--max-children", str(jobs), log=base / f"{module}.log")
     wall = time.perf_counter() - t0
     status = results(work)
     if proc.returncode != 0 and not status:
         print(f"   mutmut failed (exit {proc.returncode}); see {base / f'{module}.log'}", flush=True)
-        return {"module": module, "error": f"mutmut exit {proc.returncode}", "wall_s": wall}
+        return {"module": module, "error": f"mutmut exit {proc.returncode}", "wall_s": round(wall, 1)}
     killed = sorted(n for n, s in status.items() if s in KILLED)
     survived = sorted(n for n, s in status.items() if s in SURVIVED)
     other = sorted(n for n, s in status.items() if s not in KILLED | SURVIVED)
+    diffs = mutant_diffs(work, spec["source"], survived + other)
+    equivalent, unexplained, stale = classify(survived, diffs, spec)
     total = len(status)
     score = len(killed) / total if total else float("nan")
-    print(f"   {len(killed)}/{total} killed ({100 * score:.1f} %), {len(survived)} survived, "
-          f"{len(other)} other, {wall:.0f} s", flush=True)
-    entry = {"module": module, "source": spec["source"], "tests": tests, "total": total, "killed": len(killed),
-             "survived": survived, "other": {n: status[n] for n in other}, "score": score, "wall_s": round(wall, 1),
-             "diffs": {}}
-    if show:   # one `mutmut show` per survivor: seconds each, so --quiet skips them
-        for name in survived + other:
-            diff = mutmut(work, "show", name).stdout
-            entry["diffs"][name] = diff
-            print(f"   [{status[name]}] {diff}", flush=True)
-    return entry
+    print(f"   {len(killed)}/{total} killed ({100 * score:.1f} %), {len(survived)} survived "
+          f"({len(equivalent)} equivalent, {len(unexplained)} unexplained), {len(other)} other, {wall:.0f} s", flush=True)
+    for name in unexplained + other:
+        what = status[name] if name in other else "unexplained"
+        if quiet:
+            print(f"   [{what}] {name}: {change_of(diffs.get(name, '')) or '(no diff)'}", flush=True)
+        else:
+            print(f"   [{what}] {name}\n{diffs.get(name, '(no diff)')}", flush=True)
+    for e in stale:
+        print(f"   [stale equivalent] {e['function']}: {e['change']}", flush=True)
+    return {"module": module, "source": spec["source"], "tests": tests, "total": total, "killed": len(killed),
+            "survived": survived, "equivalent": equivalent, "unexplained": unexplained,
+            "other": {n: status[n] for n in other}, "stale_equivalent": stale, "score": score,
+            "wall_s": round(wall, 1), "started": started, "load_average": round(load, 2), "jobs": jobs,
+            **revision(rev), "diffs": diffs}
+
+
+def suggest(summary: dict, names: list[str]) -> str:
+    """``[[modules.M.equivalent]]`` entries for the unexplained survivors of ``names``."""
+    out = []
+    for name in names:
+        e = summary.get(name, {})
+        for mutant in e.get("unexplained", []):
+            change = change_of(e.get("diffs", {}).get(mutant, ""))
+            out += [f"# {mutant}", f"[[modules.{name}.equivalent]]", f"function = {json.dumps(function_of(mutant))}",
+                    f"change = {json.dumps(change, ensure_ascii=False)}", 'reason = ""', ""]
+    return "\n".join(out)
+
+
+def table(summary: dict, names: list[str]) -> str:
+    """The scores of ``names`` as Markdown rows: killed / total, survivors, wall time."""
+    rows = ["| module | source | killed / total | survivors (equivalent + unexplained) | wall |",
+            "|---|---|---|---|---|"]
+    for name in names:
+        e = summary.get(name)
+        if e is None:
+            rows.append(f"| {name} | | not measured | | |")
+        elif e.get("absent"):
+            rows.append(f"| {name} | `{e['source']}` | did not exist | | |")
+        elif "error" in e:
+            rows.append(f"| {name} | | {e['error']} | | {e['wall_s']:.0f} s |")
+        else:
+            rows.append(f"| {name} | `{e['source']}` | {e['killed']}/{e['total']} = {100 * e['score']:.1f} % | "
+                        f"{len(e['survived'])} ({len(e.get('equivalent', {}))} + {len(e.get('unexplained', e['survived']))}) "
+                        f"| {e['wall_s']:.0f} s |")
+    return "\n".join(rows)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -160,10 +320,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rev", help="measure the code and tests of this git revision instead of the work tree")
     parser.add_argument("-j", "--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="list the modules and their focused tests")
-    parser.add_argument("--quiet", action="store_true", help="list surviving mutants by name only (no diffs; "
-                                                             "see them with `python -m mutmut show NAME` in the module's folder)")
+    parser.add_argument("--quiet", action="store_true", help="unexplained survivors by name and mutated line, no diffs")
+    parser.add_argument("--table", action="store_true", help="print the last scores (of --rev or the work tree) "
+                                                             "as Markdown and stop")
+    parser.add_argument("--suggest", action="store_true", help="print equivalent entries for the last run's "
+                                                               "unexplained survivors and stop")
     args = parser.parse_args(argv)
-    cfg = load_config(ROOT / "pyproject.toml")
+    cfg = load_config()
     modules: dict[str, dict] = cfg["modules"]
     if args.list:
         for name, spec in modules.items():
@@ -177,23 +340,24 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs < 1:
         print("error: argument --jobs: must be >= 1", file=sys.stderr)
         return 2
+    if args.rev is not None:
+        revision(args.rev)            # an unknown revision is refused before anything is copied
     tag = args.rev or "worktree"
     base = ROOT / ".mutation" / tag.replace("/", "_")
-    base.mkdir(parents=True, exist_ok=True)
     summary_path = base / "summary.json"
     summary = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.exists() else {}
-    for name in args.module or list(modules):
-        summary[name] = run_module(name, modules[name], cfg, args.rev, base, args.jobs, not args.quiet)
+    names = args.module or list(modules)
+    if args.table or args.suggest:
+        print(table(summary, names) if args.table else suggest(summary, names))
+        return 0
+    base.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        summary[name] = run_module(name, modules[name], cfg, args.rev, base, args.jobs, args.quiet)
         tmp = summary_path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        tmp.write_text(json.dumps(summary, indent=2, sort_keys=True, ensure_ascii=False) + "\n", encoding="utf-8")
         tmp.replace(summary_path)
-    print(f"\n{'module':16s} {'killed':>7s} {'total':>6s} {'score':>7s}")
-    for name in args.module or list(modules):
-        e = summary[name]
-        if "error" in e:
-            print(f"{name:16s} {e['error']}")
-        else:
-            print(f"{name:16s} {e['killed']:7d} {e['total']:6d} {100 * e['score']:6.1f} %")
+    print()
+    print(table(summary, names))
     print(f"summary: {summary_path}")
     return 0
 
