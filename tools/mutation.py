@@ -197,7 +197,7 @@ def mutant_diffs(work: Path, source: str, names: list[str]) -> dict[str, str]:
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and _MUTANT.match(node.name):
             lines = text.splitlines()[node.lineno - 1:node.end_lineno]
             indent = len(lines[0]) - len(lines[0].lstrip())
-            funcs[node.name] = "\n".join(line[indent:] for line in lines)
+            funcs[node.name] = "".join(line[indent:] + "\n" for line in lines)   # the last line too
     module = source.removesuffix(".py").replace("/", ".")
     out = {}
     for name in names:
@@ -348,6 +348,11 @@ def main(argv: list[str] | None = None) -> int:
     summary = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.exists() else {}
     names = args.module or list(modules)
     if args.table or args.suggest:
+        for name in names:   # against the equivalents listed now, not those of the run
+            e = summary.get(name)
+            if e and "survived" in e and name in modules:
+                e["equivalent"], e["unexplained"], e["stale_equivalent"] = classify(
+                    e["survived"], e.get("diffs", {}), modules[name])
         print(table(summary, names) if args.table else suggest(summary, names))
         return 0
     base.mkdir(parents=True, exist_ok=True)
