@@ -376,3 +376,116 @@ def test_cut_partial_line(tmp_path):
 ])
 def test_expected_steps(row, n):
     assert _expected_steps(row) == n
+
+
+# ---- Parquet parts -------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def made_parquet(made):
+    pytest.importorskip("pyarrow")
+    spec, csv_out = made
+    out = csv_out.parent / "parquet"
+    assert run_sweep(spec, out, workers=1, fmt="parquet").ok == 2
+    return spec, out
+
+
+@pytest.fixture
+def pq(made_parquet, tmp_path):
+    spec, src = made_parquet
+    out = tmp_path / "pq"
+    shutil.copytree(src, out)
+    return out, Store(out, plan(read_spec(spec)), fmt="parquet")
+
+
+def parts(folder: Path) -> list[Path]:
+    return sorted(folder.glob("*.parquet"))
+
+
+def read_all(folder: Path) -> pd.DataFrame:
+    return pd.concat([pd.read_parquet(p) for p in parts(folder)], ignore_index=True)
+
+
+def test_parquet_open_on_a_finished_folder_changes_nothing(pq):
+    out, store = pq
+    before = {p: p.read_bytes() for p in parts(out / "runs") + parts(out / "steps")}
+    ids = set(read_all(out / "runs")["run_id"])
+    assert store.open(False, "c") == ids and len(ids) == 2 and store.notes == []
+    assert {p: p.read_bytes() for p in parts(out / "runs") + parts(out / "steps")} == before
+    assert len(load_runs(out, "parquet")) == 2
+
+
+def test_parquet_open_drops_duplicate_runs_and_retries_failed_ones(pq):
+    out, store = pq
+    runs = read_all(out / "runs")
+    copy = runs.copy()
+    copy.loc[1, "status"] = "failed"                      # the second copy is the one dropped
+    copy.to_parquet(out / "runs" / "part-1-000009.parquet", index=False)
+    runs.iloc[[1]].assign(status="failed").to_parquet(out / "runs" / "part-0-000001.parquet", index=False)
+    done = store.open(False, "c", retry_failed=True)
+    # part-0 sorts first: run 1 is "failed" there and its two later copies are duplicates
+    assert done == {runs["run_id"][0]}
+    assert store.notes == [f"note: repaired {out / 'runs'}: removed 3 duplicate rows, 1 failed runs (--retry-failed)",
+                           f"note: repaired {out / 'steps'}: removed {STEPS} duplicate or orphan step rows"]
+    after = read_all(out / "runs")
+    assert after["run_id"].tolist() == [runs["run_id"][0]] and len(parts(out / "runs")) == 1
+    assert set(read_all(out / "steps")["run_id"]) == {runs["run_id"][0]}
+
+
+def test_parquet_open_keeps_the_first_copy_of_a_step_block_and_drops_orphans(pq):
+    out, store = pq
+    steps = read_all(out / "steps")
+    first = steps["run_id"].iloc[0]
+    extra = pd.concat([steps[steps["run_id"] == first], steps[steps["run_id"] == first].assign(run_id="00000000deadbeef")])
+    extra.to_parquet(out / "steps" / "part-9-000001.parquet", index=False)
+    untouched = {p: p.read_bytes() for p in parts(out / "steps") if p.name != "part-9-000001.parquet"}
+    assert len(store.open(False, "c")) == 2
+    assert store.notes == [f"note: repaired {out / 'steps'}: removed {2 * STEPS} duplicate or orphan step rows"]
+    after = read_all(out / "steps")
+    assert len(after) == 2 * STEPS and not after.duplicated(["run_id", "step"]).any()
+    assert all(p.read_bytes() == b for p, b in untouched.items())    # parts that need no change stay as they are
+    assert not (out / "steps" / "part-9-000001.parquet").exists()
+
+
+def test_parquet_open_without_runs_removes_every_step_row(pq):
+    out, store = pq
+    shutil.rmtree(out / "runs")
+    old = parts(out / "steps")
+    assert store.open(False, "c") == set()
+    assert store.notes == [f"note: repaired {out / 'steps'}: removed {2 * STEPS} orphan step rows"]
+    new = parts(out / "steps")            # each part replaced by an empty one, then removed
+    assert len(new) == len(old) and not set(new) & set(old) and len(read_all(out / "steps")) == 0
+
+
+def test_a_damaged_parquet_part_is_located_by_guard_and_open(pq):
+    out, store = pq
+    bad = out / "runs" / "part-5-000001.parquet"
+    bad.write_bytes(b"PAR1 not really")
+    said = refusal(store)
+    assert said.startswith(f"{bad}: cannot be read as Parquet (")
+    assert said.endswith("remove it (its runs run again) or pass --force to start again")
+    with pytest.raises(InputError, match="cannot be read as Parquet"):
+        store.open(False, "c")
+
+
+def test_only_part_files_count_as_parts(pq):
+    out, store = pq
+    (out / "runs" / "notes.parquet").write_bytes(b"x")            # not part-<token>-<n>.parquet: ignored
+    (out / "runs" / "part-1-2.parquet.tmp").write_bytes(b"x")
+    assert len(store.open(False, "c")) == 2
+
+
+def test_parquet_append_writes_new_parts_steps_first(pq, monkeypatch):
+    out, store = pq
+    store.open(True, "c")
+    row = {c: None for c in store.columns}
+    row.update(run_id="0123456789abcdef", controller="kanayama", scenario="paper", status="ok", extra=3)
+    written: list[str] = []
+    real = Store._write_part
+    monkeypatch.setattr(Store, "_write_part", lambda self, f, df: (written.append(f.name), real(self, f, df)))
+    store.append([{"row": row, "steps": {c: [0.0, 0.1, 0.2] for c in store.steps_columns}}])
+    assert written == ["steps", "runs"]
+    (runs_part,), (steps_part,) = parts(out / "runs"), parts(out / "steps")
+    assert runs_part.name == f"part-{store._token}-000002.parquet" and steps_part.name.endswith("-000001.parquet")
+    runs = pd.read_parquet(runs_part)
+    assert runs["run_id"].tolist() == ["0123456789abcdef"] and runs["params"].tolist() == ['{"extra": 3}']
+    assert pd.read_parquet(steps_part)["run_id"].tolist() == ["0123456789abcdef"] * 3
