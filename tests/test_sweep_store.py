@@ -42,7 +42,7 @@ def made(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("store")
     spec = tmp / "store.toml"
     spec.write_text(SPEC, encoding="utf-8")
-    result = run_sweep(spec, tmp / "csv", workers=1, command="made")
+    result = run_sweep(spec, tmp / "csv", workers=1, processes=False, command="made")   # in-process: no cluster
     assert result.ok == 2
     return spec, tmp / "csv"
 
@@ -385,7 +385,7 @@ def made_parquet(made):
     pytest.importorskip("pyarrow")
     spec, csv_out = made
     out = csv_out.parent / "parquet"
-    assert run_sweep(spec, out, workers=1, fmt="parquet").ok == 2
+    assert run_sweep(spec, out, workers=1, processes=False, fmt="parquet").ok == 2
     return spec, out
 
 
