@@ -75,3 +75,13 @@ def test_hints_and_points_reach_the_result(tmp_path, exercise):  # noqa: F811
     item = MetricItem(check="metric", metric="mean_error", max=0.01, points=2, scenarios=["a"], hint="lower kx")
     on_run = score_item(item, exercise, sub, RUNS, BASELINE)
     assert (on_run.hint, on_run.points, on_run.earned, on_run.passed) == ("lower kx", 2, 0.0, False)
+
+
+def test_a_scenario_that_never_ran_is_a_failed_line_saying_so(tmp_path, exercise):  # noqa: F811
+    sub = submission(tmp_path, exercise, SOLUTION)
+    item = MetricItem(check="metric", metric="mean_error", max=0.05, points=8)
+    res = score_item(item, exercise, sub, {"a": RUNS["a"]}, BASELINE)       # b has no run at all
+    a, b = res.lines
+    assert (a.scenario, a.passed) == ("a", True)
+    assert (b.scenario, b.name, b.passed, b.measured, b.required) == ("b", "b", False, "the run stopped with an error", "")
+    assert b.passed is False and np.isnan(b.value) and res.earned == 0.0
