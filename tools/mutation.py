@@ -5,6 +5,7 @@
     python tools/mutation.py --rev a75285e        # the same, on the code and tests of a commit
     python tools/mutation.py --list               # the modules and their focused tests
     python tools/mutation.py --table              # the scores of the last runs, as a Markdown table
+    python tools/mutation.py -m metrics --survivors   # only the last run's survivors again (after new tests)
 
 Each module of ``[modules]`` in ``tools/mutation.toml`` names its source file and a focused test
 selection (test files or globs of them, node ids, the module itself for its doctests). For each
@@ -33,6 +34,7 @@ import ast
 import datetime
 import difflib
 import glob
+import hashlib
 import json
 import os
 import re
@@ -44,6 +46,7 @@ import tempfile
 import time
 import tomllib
 from pathlib import Path
+from typing import NoReturn
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = Path(__file__).with_suffix(".toml")
@@ -54,7 +57,7 @@ SURVIVED = {"survived", "no tests"}
 _MUTANT = re.compile(r"^(?P<func>.+)__mutmut_(?P<n>\d+|orig)$")
 
 
-def fail(message: str) -> None:
+def fail(message: str) -> NoReturn:
     """One line on stderr and exit status 2."""
     print(f"error: {message}", file=sys.stderr)
     sys.exit(2)
@@ -242,30 +245,54 @@ def revision(rev: str | None) -> dict:  # type: ignore[return]
         fail(f"argument --rev: {rev!r} is not a commit of {ROOT}")
 
 
-def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, jobs: int, quiet: bool) -> dict:
+def rerunnable(previous: dict | None, sha: str) -> list[str] | None:
+    """The survivors (and unfinished mutants) of ``previous`` to test again, or None when
+    ``previous`` is no complete run of this same source (mutant names would not match)."""
+    if not previous or "survived" not in previous or previous.get("source_sha256") != sha:
+        return None
+    return sorted(previous["survived"] + list(previous.get("other", {})))
+
+
+def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, jobs: int, quiet: bool,
+               previous: dict | None = None) -> dict:
+    """Measure ``module``; with ``previous`` (its last entry) test only that run's survivors again
+    when the source is unchanged, counting its killed mutants as killed."""
     work = base / module
+    if previous and "source_sha256" not in previous and (work / spec["source"]).is_file():
+        # a run before hashes were kept: its copy of the source is still there to hash
+        previous = {**previous, "source_sha256": hashlib.sha256((work / spec["source"]).read_bytes()).hexdigest()}
     tests = prepare(module, spec, cfg, rev, work)
     if tests is None:
         print(f"== {module}: {spec['source']} does not exist at {rev or 'the work tree'}", flush=True)
         return {"module": module, "source": spec["source"], "absent": True}
-    print(f"== {module}: {spec['source']} against {len(tests)} test selection(s)", flush=True)
+    sha = hashlib.sha256((work / spec["source"]).read_bytes()).hexdigest()
+    again = rerunnable(previous, sha) if previous is not None else None
+    if previous is not None and again is None:
+        print(f"   {module}: no earlier complete run of this source; measuring every mutant", flush=True)
+    print(f"== {module}: {spec['source']} against {len(tests)} test selection(s)"
+          + (f", {len(again)} earlier survivor(s) only" if again is not None else ""), flush=True)
     load = os.getloadavg()[0]
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
-    proc = mutmut(work, "run", "--max-children", str(jobs), log=base / f"{module}.log")
+    proc = mutmut(work, "run", "--max-children", str(jobs), *(again or []), log=base / f"{module}.log")
     wall = time.perf_counter() - t0
     status = results(work)
     if proc.returncode != 0 and not status:
         print(f"   mutmut failed (exit {proc.returncode}); see {base / f'{module}.log'}", flush=True)
         return {"module": module, "error": f"mutmut exit {proc.returncode}", "wall_s": round(wall, 1)}
+    if again is not None and previous is not None:
+        status = {n: status.get(n, "not checked") for n in again}
+        before_killed, total = previous["killed"], previous["total"]
+    else:
+        before_killed, total = 0, len(status)
     killed = sorted(n for n, s in status.items() if s in KILLED)
     survived = sorted(n for n, s in status.items() if s in SURVIVED)
     other = sorted(n for n, s in status.items() if s not in KILLED | SURVIVED)
     diffs = mutant_diffs(work, spec["source"], survived + other)
     equivalent, unexplained, stale = classify(survived, diffs, spec)
-    total = len(status)
-    score = len(killed) / total if total else float("nan")
-    print(f"   {len(killed)}/{total} killed ({100 * score:.1f} %), {len(survived)} survived "
+    killed_count = before_killed + len(killed)
+    score = killed_count / total if total else float("nan")
+    print(f"   {killed_count}/{total} killed ({100 * score:.1f} %), {len(survived)} survived "
           f"({len(equivalent)} equivalent, {len(unexplained)} unexplained), {len(other)} other, {wall:.0f} s", flush=True)
     for name in unexplained + other:
         what = status[name] if name in other else "unexplained"
@@ -275,7 +302,9 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
             print(f"   [{what}] {name}\n{diffs.get(name, '(no diff)')}", flush=True)
     for e in stale:
         print(f"   [stale equivalent] {e['function']}: {e['change']}", flush=True)
-    return {"module": module, "source": spec["source"], "tests": tests, "total": total, "killed": len(killed),
+    rerun = {"survivors_of": {k: previous.get(k) for k in ("started", "commit", "dirty")}} if again is not None and previous else {}
+    return {"module": module, "source": spec["source"], "source_sha256": sha, "tests": tests, "total": total,
+            "killed": killed_count, **rerun,
             "survived": survived, "equivalent": equivalent, "unexplained": unexplained,
             "other": {n: status[n] for n in other}, "stale_equivalent": stale, "score": score,
             "wall_s": round(wall, 1), "started": started, "load_average": round(load, 2), "jobs": jobs,
@@ -320,6 +349,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rev", help="measure the code and tests of this git revision instead of the work tree")
     parser.add_argument("-j", "--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     parser.add_argument("--list", action="store_true", help="list the modules and their focused tests")
+    parser.add_argument("--survivors", action="store_true", help="test only the last run's survivors again (same "
+                                                                 "source only; its killed mutants stay killed)")
     parser.add_argument("--quiet", action="store_true", help="unexplained survivors by name and mutated line, no diffs")
     parser.add_argument("--table", action="store_true", help="print the last scores (of --rev or the work tree) "
                                                              "as Markdown and stop")
@@ -357,7 +388,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     base.mkdir(parents=True, exist_ok=True)
     for name in names:
-        summary[name] = run_module(name, modules[name], cfg, args.rev, base, args.jobs, args.quiet)
+        previous = summary.get(name, {}) if args.survivors else None
+        summary[name] = run_module(name, modules[name], cfg, args.rev, base, args.jobs, args.quiet, previous)
         tmp = summary_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(summary, indent=2, sort_keys=True, ensure_ascii=False) + "\n", encoding="utf-8")
         tmp.replace(summary_path)
