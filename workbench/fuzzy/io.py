@@ -31,17 +31,8 @@ FORMATS = (".toml", ".fis")
 
 def read_bytes(path: Path) -> bytes:
     """A user's rule file, through the workbench's one reader of user files (regular files only,
-    size limit) where that reader exists."""
-    reader = getattr(files, "read_user_file", None)
-    if reader is not None:
-        return reader(path, "rulebase")  # type: ignore[no-any-return]
-    try:
-        if not path.is_file():
-            raise InputError(Problem(str(path), "", "file not found" if not path.exists() else
-                                     "is not a regular file; the workbench reads only regular files"))
-        return path.read_bytes()
-    except OSError as exc:
-        raise InputError(Problem(str(path), "", f"cannot read: {exc.strerror}")) from None
+    size limit)."""
+    return files.read_user_file(path, "rulebase")
 
 
 def _decode(raw: bytes, source: str) -> str:
