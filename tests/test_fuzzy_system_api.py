@@ -158,3 +158,49 @@ def test_a_fast_engine_reuses_kept_tables_without_building(tiny, monkeypatch, tm
     monkeypatch.setattr(fast, "build_table", refuse)
     again = engines.make_engine(tiny, "fast")
     assert again is not built and again.tables[0].values == built.tables[0].values
+
+
+def test_input_errors_list_every_name_of_a_two_input_system():
+    two = loads(TWO)
+    with pytest.raises(InputError) as info:
+        two.evaluate(q=1.0)
+    assert [str(p) for p in info.value.problems] == ["evaluate: q: unknown input 'q'; inputs: x-in, z",
+                                                     "evaluate: missing input(s): x-in, z"]
+
+
+def test_what_scikit_fuzzy_cannot_express_is_located_in_the_systems_name():
+    sugeno = loads('''
+name = "my sugeno"
+type = "sugeno"
+[inputs.x]
+universe = [0.0, 1.0]
+terms.low = { shape = "trimf", params = [0.0, 0.0, 1.0] }
+[outputs.y]
+universe = [0.0, 10.0]
+terms.c = { shape = "constant", params = [2.0] }
+[[rules]]
+if = { x = "low" }
+then = { y = "c" }
+''')
+    with pytest.raises(InputError) as info:
+        sugeno.to_skfuzzy()
+    assert info.value.problems and all(p.source == "my sugeno" for p in info.value.problems)
+
+
+def test_a_control_system_no_rule_file_can_hold_is_refused_located_in_it():
+    """Two scikit-fuzzy rules with the same antecedent and different consequents: the library takes
+    them, a rule file refuses the contradiction."""
+    import numpy as np
+    import skfuzzy as fuzz
+    import skfuzzy.control as ctrl
+
+    x = ctrl.Antecedent(np.linspace(0, 1, 11), "x")
+    y = ctrl.Consequent(np.linspace(0, 10, 11), "y")
+    x["low"] = fuzz.trimf(x.universe, [0, 0, 1])
+    y["small"] = fuzz.trimf(y.universe, [0, 0, 10])
+    y["big"] = fuzz.trimf(y.universe, [0, 10, 10])
+    system = ctrl.ControlSystem([ctrl.Rule(x["low"], y["small"]), ctrl.Rule(x["low"], y["big"])])
+    with pytest.raises(InputError) as info:
+        FuzzySystem.from_skfuzzy(system)
+    assert [(p.source, p.location) for p in info.value.problems] == [("ControlSystem", "rules[1]")]
+    assert "contradicts rules[0]" in info.value.problems[0].message
