@@ -185,6 +185,11 @@ then = { y = "c" }
     with pytest.raises(InputError) as info:
         sugeno.to_skfuzzy()
     assert info.value.problems and all(p.source == "my sugeno" for p in info.value.problems)
+    for where, make in (("argument --engine", lambda: engines.make_engine(sugeno, "skfuzzy")),
+                        ("engine", lambda: sugeno.engine("skfuzzy"))):
+        with pytest.raises(InputError) as info:
+            make()
+        assert info.value.problems and all(p.source == where for p in info.value.problems)
 
 
 def test_a_control_system_no_rule_file_can_hold_is_refused_located_in_it():
