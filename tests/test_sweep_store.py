@@ -489,3 +489,37 @@ def test_parquet_append_writes_new_parts_steps_first(pq, monkeypatch):
     runs = pd.read_parquet(runs_part)
     assert runs["run_id"].tolist() == ["0123456789abcdef"] and runs["params"].tolist() == ['{"extra": 3}']
     assert pd.read_parquet(steps_part)["run_id"].tolist() == ["0123456789abcdef"] * 3
+
+
+def test_load_runs_keeps_ids_and_errors_as_text(folder):
+    out, _ = folder
+    header, first, second = lines(out / "runs.csv")
+    digits = "0123456789012345" + first[16:]                  # an id of digits only keeps its leading zero
+    (out / "runs.csv").write_text(header + digits + second, encoding="utf-8")
+    runs = load_runs(out, "csv")
+    assert runs["run_id"].tolist() == ["0123456789012345", second.split(",")[0]]
+    assert runs["error"].dtype == "string" and runs["error"].isna().all()     # empty, yet text, not float NaN
+
+
+def test_load_runs_of_parquet_parts_is_one_frame_with_a_fresh_index(pq):
+    out, _ = pq
+    df = read_all(out / "runs")
+    for p in parts(out / "runs"):
+        p.unlink()
+    df.iloc[[0]].to_parquet(out / "runs" / "part-1-000001.parquet", index=False)   # one row per part: index 0 each
+    df.iloc[[1]].to_parquet(out / "runs" / "part-1-000002.parquet", index=False)
+    runs = load_runs(out, "parquet")
+    assert runs.index.tolist() == [0, 1] and runs["run_id"].tolist() == df["run_id"].tolist()
+    shutil.rmtree(out / "runs")
+    assert load_runs(out, "parquet").empty
+
+
+def test_repaired_files_keep_unix_line_ends(folder):
+    out, store = folder
+    header, first, second = lines(out / "runs.csv")
+    (out / "runs.csv").write_text(header + first + first + second, encoding="utf-8")
+    s_head, *s_rows = lines(out / "steps.csv")
+    (out / "steps.csv").write_text(s_head + "".join(s_rows) + s_rows[0], encoding="utf-8")
+    store.open(False, "c")
+    assert b"\r" not in (out / "runs.csv").read_bytes() and b"\r" not in (out / "steps.csv").read_bytes()
+    assert (out / "runs.csv").read_bytes().count(b"\n") == 3
