@@ -273,6 +273,7 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
           + (f", {len(again)} earlier survivor(s) only" if again is not None else ""), flush=True)
     load = os.getloadavg()[0]
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    measured = revision(rev)   # the commit copied, taken now: commits made during the run are not in it
     t0 = time.perf_counter()
     proc = mutmut(work, "run", "--max-children", str(jobs), *(again or []), log=base / f"{module}.log")
     wall = time.perf_counter() - t0
@@ -308,7 +309,7 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
             "survived": survived, "equivalent": equivalent, "unexplained": unexplained,
             "other": {n: status[n] for n in other}, "stale_equivalent": stale, "score": score,
             "wall_s": round(wall, 1), "started": started, "load_average": round(load, 2), "jobs": jobs,
-            **revision(rev), "diffs": diffs}
+            **measured, "diffs": diffs}
 
 
 def suggest(summary: dict, names: list[str]) -> str:
