@@ -1,5 +1,9 @@
 """Parsing helpers shared by commands: ``--set NAME.KEY=VALUE`` controller options, and
-``--controller NAME...`` taking several names after one option."""
+``--controller NAME...`` taking several names after one option.
+
+No controller is named here: ``--rulebase`` and ``--mpc`` set the option of each named
+controller that reads a file of that kind, ``--engine`` its engine option, as the controller
+registry (:mod:`workbench.controllers.registry`) says."""
 
 from __future__ import annotations
 
@@ -28,6 +32,20 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def split_key(key: str) -> tuple[str, str]:
+    """``"kanayama.kx"`` → ``("kanayama", "kx")``; a plug-in named ``package.module:factory``
+    keeps its dots: ``"pkg.laws:make.gain"`` → ``("pkg.laws:make", "gain")``.
+
+    Examples
+    --------
+    >>> split_key("mpc.qp.max_iter"), split_key("pkg.laws:make.gain"), split_key("kanayama")
+    (('mpc', 'qp.max_iter'), ('pkg.laws:make', 'gain'), ('kanayama', ''))
+    """
+    colon = key.find(":")
+    dot = key.find(".", colon + 1 if colon >= 0 else 0)
+    return (key, "") if dot < 0 else (key[:dot], key[dot + 1:])
+
+
 def parse_sets(items: tuple[str, ...], controllers: list[str]) -> Pending:
     """``("kanayama.kx=2", ...)`` → ``{"kanayama": {"kx": 2.0}}``. An item that cannot be read is
     a problem the result carries (:class:`~workbench.errors.Pending`): the controllers validate
@@ -43,8 +61,8 @@ def parse_sets(items: tuple[str, ...], controllers: list[str]) -> Pending:
     problems = []
     for item in items:
         key, sep, value = item.partition("=")
-        name, dot, option = key.strip().partition(".")
-        if not sep or not dot or not option:
+        name, option = split_key(key.strip())
+        if not sep or not option:
             problems.append(Problem("argument --set", item, "expected CONTROLLER.KEY=VALUE, e.g. kanayama.kx=2"))
             continue
         if name not in controllers:
@@ -58,7 +76,8 @@ def parse_sets(items: tuple[str, ...], controllers: list[str]) -> Pending:
     return Pending(out, problems)
 
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+#: A controller name: a registry name, or a plug-in's ``package.module:factory``.
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*((\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_.]*)?$")
 
 
 def expand_names(args: list[str], options: tuple[str, ...] = ("--controller", "-c")) -> list[str]:
@@ -72,6 +91,8 @@ def expand_names(args: list[str], options: tuple[str, ...] = ("--controller", "-
     ['s.toml', '--controller', 'mpc', '--controller', 'kanayama', '--out', 'x']
     >>> expand_names(["-c", "mpc", "scenarios/paper.toml"])
     ['-c', 'mpc', 'scenarios/paper.toml']
+    >>> expand_names(["-c", "lqr", "my_pkg.laws:make"])
+    ['-c', 'lqr', '-c', 'my_pkg.laws:make']
     """
     out: list[str] = []
     i = 0
@@ -107,19 +128,25 @@ def controller_options(default: str) -> Callable[[F], F]:
     ``--set``, ``--rulebase``, ``--engine`` and ``--mpc``."""
     import click
 
+    from workbench.controllers.registry import CONTROLLERS
+
     def decorate(f: F) -> F:
         for option in reversed([
             click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME...",
-                         help=f"Controllers: kanayama, samson, fuzzy, mpc, mpc_qp; several after one option "
-                              f"(--controller mpc kanayama) or the option repeated. Default: {default}."),
+                         help=f"Controllers: {', '.join(CONTROLLERS)}, an installed plug-in's name, or "
+                              f"package.module:factory; several after one option (--controller mpc kanayama) "
+                              f"or the option repeated. Default: {default}."),
             click.option("--set", "sets", multiple=True, metavar="CONTROLLER.KEY=VALUE",
                          help="Controller option, e.g. kanayama.kx=2 (repeatable)."),
             click.option("--rulebase", type=click.Path(path_type=Path), default=None,
-                         help="Rule base of the fuzzy controller (default rulebases/paper.toml)."),
-            click.option("--engine", type=click.Choice(["fast", "skfuzzy"]), default=None,
-                         help="Fuzzy inference engine: the verified fast evaluator (default) or scikit-fuzzy itself."),
+                         help="Rule base of every named controller that reads one (the fuzzy controller; "
+                              "default rulebases/paper.toml)."),
+            click.option("--engine", default=None, metavar="NAME",
+                         help="Engine of every named controller that has one (fuzzy: fast = the verified lookup "
+                              "tables (default), exact, skfuzzy = scikit-fuzzy itself)."),
             click.option("--mpc", "mpc_settings", type=click.Path(path_type=Path), default=None,
-                         help="MPC settings TOML (default: the documented defaults)."),
+                         help="MPC settings TOML of every named controller that reads one (mpc, mpc_qp, lqr; "
+                              "default: the documented defaults)."),
         ]):
             f = option(f)
         return f
@@ -127,18 +154,39 @@ def controller_options(default: str) -> Callable[[F], F]:
     return decorate
 
 
+#: The CLI's file options → the kind of file they name (:class:`~workbench.controllers.registry.FileOption`).
+FILE_FLAGS = {"--rulebase": "rulebase", "--mpc": "mpc"}
+
+
 def gather_options(controllers: tuple[str, ...], default: str, sets: tuple[str, ...], rulebase: Path | None,
                    engine: str | None, mpc_settings: Path | None) -> tuple[list[str], dict[str, dict[str, Any]]]:
     """Controller names (default ``default``) and their options from the shared CLI options
-    (a :class:`~workbench.errors.Pending` carrying the ``--set`` items that could not be read)."""
+    (a :class:`~workbench.errors.Pending` carrying the ``--set`` items that could not be read,
+    and a flag that none of the named controllers takes). Unknown names are left for the
+    builder to report, with everything else."""
+    from workbench.controllers.registry import get
+    from workbench.errors import InputError
+
     names = list(dict.fromkeys(controllers or (default,)))
     options = parse_sets(sets, names)
+    flags = {"--rulebase": rulebase, "--mpc": mpc_settings, "--engine": engine}
+    used = {flag: False for flag, value in flags.items() if value is not None}
     for name in names:
-        if name == "fuzzy":
-            if rulebase is not None:
-                options.setdefault(name, {})["rulebase"] = str(rulebase)
-            if engine is not None:
-                options.setdefault(name, {})["engine"] = engine
-        if name.startswith("mpc") and mpc_settings is not None:
-            options.setdefault(name, {})["settings"] = str(mpc_settings)
+        try:
+            ctype = get(name)
+        except InputError:
+            used = dict.fromkeys(used, True)   # an unknown name is reported by the builder; say nothing more
+            continue
+        for flag, kind in FILE_FLAGS.items():
+            key = ctype.file_option(kind)
+            if flags[flag] is not None and key is not None:
+                options.setdefault(name, {})[key] = str(flags[flag])
+                used[flag] = True
+        if engine is not None and ctype.engine is not None:
+            options.setdefault(name, {})[ctype.engine] = engine
+            used["--engine"] = True
+    for flag, ok in used.items():
+        if not ok:
+            options.problems.append(Problem(f"argument {flag}", str(flags[flag]),
+                                            f"none of the controllers ({', '.join(names)}) takes it"))
     return names, options

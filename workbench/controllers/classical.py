@@ -18,7 +18,8 @@ from typing import Any
 
 from pydantic import Field
 
-from workbench.controllers import ControllerContext
+from workbench.controllers.base import ControllerContext
+from workbench.controllers.registry import ControllerType
 from workbench.files import Definition, validate
 from workbench.robot import Pose
 from workbench.tracking import tracking_error
@@ -103,3 +104,9 @@ def make_kanayama(ctx: ControllerContext) -> Kanayama:
 def make_samson(ctx: ControllerContext) -> Samson:
     """Factory: Samson law with ``zeta`` and ``g`` from ``ctx.options``."""
     return Samson(validate(SamsonGains, dict(ctx.options), ctx.source))
+
+
+KANAYAMA = ControllerType("kanayama", make_kanayama, KanayamaGains,
+                          summary="Kanayama et al. (1990) tracking law, heading damped with |v_r| (baseline)")
+SAMSON = ControllerType("samson", make_samson, SamsonGains,
+                        summary="Samson-type nonlinear law with speed-scheduled gains (baseline)")

@@ -22,10 +22,11 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from workbench.controllers import ControllerContext
+from workbench.controllers.base import ControllerContext
 from workbench.controllers.binding import bind
-from workbench.errors import SimulationError
-from workbench.files import Definition, sha256_file, validate
+from workbench.controllers.registry import ControllerType, FileOption
+from workbench.errors import InputError, Problem, SimulationError
+from workbench.files import Definition, sha256_file, sha256_text, validate
 from workbench.robot import Pose
 from workbench.tracking import tracking_error
 from workbench.trajectory import RefPoint
@@ -34,7 +35,8 @@ from workbench.trajectory import RefPoint
 class FuzzyOptions(Definition):
     """Options of the fuzzy controller (``--rulebase``, ``--engine``, ``--set fuzzy.KEY=VALUE``)."""
 
-    rulebase: str | None = Field(None, description="rule file (.toml or .fis); default rulebases/paper.toml")
+    rulebase: str | None = Field(None, description="rule file (.toml or .fis), or a rule base object in Python; "
+                                                   "default rulebases/paper.toml")
     engine: Literal["fast", "exact", "skfuzzy"] = Field(
         "fast", description="lookup tables (fast), exact NumPy inference, or scikit-fuzzy itself")
     no_rule_fired: Literal["error", "hold", "default"] | None = Field(
@@ -43,9 +45,11 @@ class FuzzyOptions(Definition):
 
 
 def default_rulebase() -> Path:
-    """``rulebases/paper.toml`` in the working folder, else the copy shipped next to the package."""
-    local = Path("rulebases/paper.toml")
-    return local if local.exists() else Path(__file__).resolve().parents[2] / "rulebases/paper.toml"
+    """``rulebases/paper.toml`` in the working folder, else the one shipped with the package
+    (:func:`workbench.defaults.find`)."""
+    from workbench.defaults import find
+
+    return find("rulebases/paper.toml")
 
 
 def make_engine(rb: Any, engine: str, source: str) -> Any:
@@ -61,9 +65,12 @@ class FuzzyController:
 
     name = "fuzzy"
 
-    def __init__(self, rb: Any, engine: Any, policy: str, path: Path, firing: bool = False, binding: Any = None):
+    def __init__(self, rb: Any, engine: Any, policy: str, path: Path | None, firing: bool = False, binding: Any = None):
+        """``path`` is the file ``rb`` was read from, or None for a rule base made in Python (its
+        hash is then the hash of its TOML text)."""
         self.rulebase, self.engine, self.policy, self.firing = rb, engine, policy, firing
-        binding = binding if binding is not None else bind(rb, str(path), policy)
+        where = str(path) if path is not None else f"rule base '{rb.name}' (in memory)"
+        binding = binding if binding is not None else bind(rb, where, policy)
         self._inputs = [(n, binding.inputs[n], d.universe[0], d.universe[1]) for n, d in rb.inputs.items()]
         self._outputs = [(n, binding.outputs[n].command, binding.outputs[n].mode, binding.outputs[n].default)
                          for n in rb.outputs]
@@ -73,8 +80,8 @@ class FuzzyController:
                 names += [f"top_{n}", f"top_rule_{n}"]
         self.diagnostic_names: tuple[str, ...] = tuple(names)
         self.diagnostics: dict[str, float] = {}
-        self.params: dict[str, Any] = {"rulebase": str(path), "rulebase_sha256": sha256_file(path),
-                                       "engine": engine.name, "no_rule_fired": policy}
+        self.params: dict[str, Any] = {"rulebase": where, "rulebase_sha256": sha256_file(path) if path is not None
+                                       else sha256_text(_toml(rb)), "engine": engine.name, "no_rule_fired": policy}
         for out, bound in getattr(engine, "error_bounds", {}).items():
             self.params[f"table_error_bound_{out}"] = bound
         self._rule_no = {rb.label(i): i + 1 for i in range(len(rb.rules))}
@@ -130,14 +137,40 @@ class FuzzyController:
         return command["v"], command["omega"]
 
 
+def _toml(rb: Any) -> str:
+    from workbench.fuzzy.io import dumps
+
+    return dumps(rb)
+
+
 def make_fuzzy(ctx: ControllerContext) -> FuzzyController:
-    """Factory: load, check, bind and build the rule base named in ``ctx.options`` (once per run)."""
+    """Factory: load, check, bind and build the rule base named in ``ctx.options`` (once per run).
+
+    ``rulebase`` is a path (``str`` or :class:`~pathlib.Path`) or a rule base object
+    (:class:`workbench.fuzzy.RuleBase`, e.g. from :func:`workbench.fuzzy.load` or
+    :func:`workbench.fuzzy.loads`, or edited with ``model_copy``)."""
+    from workbench.fuzzy.definition import RuleBase
     from workbench.fuzzy.io import load
 
-    opts = validate(FuzzyOptions, dict(ctx.options), ctx.source)
-    path = Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
-    rb = load(path)
+    options = dict(ctx.options)
+    given = options.get("rulebase")
+    rb: Any = None
+    if isinstance(given, RuleBase):
+        rb = options.pop("rulebase")
+    elif isinstance(given, Path):
+        options["rulebase"] = str(given)
+    elif given is not None and not isinstance(given, str):
+        raise InputError(Problem(ctx.source, "fuzzy.rulebase", f"must be a path or a rule base, got {type(given).__name__}"))
+    opts = validate(FuzzyOptions, options, ctx.source)
+    path = None if rb is not None else Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
+    if rb is None:
+        rb = load(path)
+    where = str(path) if path is not None else f"rule base '{rb.name}' (in memory)"
     policy = opts.no_rule_fired
-    binding = bind(rb, str(path), policy)
+    binding = bind(rb, where, policy)
     policy = policy or binding.no_rule_fired
-    return FuzzyController(rb, make_engine(rb, opts.engine, str(path)), policy, path, opts.firing_diagnostics, binding)
+    return FuzzyController(rb, make_engine(rb, opts.engine, where), policy, path, opts.firing_diagnostics, binding)
+
+
+FUZZY = ControllerType("fuzzy", make_fuzzy, FuzzyOptions, files={"rulebase": FileOption("rulebase", default_rulebase)},
+                       engine="engine", summary="fuzzy tracking law of any bound fuzzy system (paper section 4)")

@@ -22,9 +22,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from pydantic import create_model
+
 import numpy as np
 
-from workbench.controllers import ControllerContext
+from workbench.controllers.base import ControllerContext
+from workbench.controllers.registry import ControllerType, FileOption
 from workbench.errors import InputError, Problem
 from workbench.mpc.discrete import DISCRETISATIONS
 from workbench.mpc.feedforward import FEEDFORWARD
@@ -36,6 +39,11 @@ from workbench.trajectory import Reference, RefPoint
 
 #: The MPC settings keys that mean something to LQR (the others are horizon-specific).
 LQR_KEYS = ("q", "r", "feedforward", "discretisation")
+
+#: LQR's typed options: those keys of :class:`~workbench.mpc.settings.MPCSettings`, with their
+#: one documented default each (validated by the MPC settings' own checks when built).
+LQROptions = create_model("LQROptions", __doc__="The MPC settings keys LQR reads (Q, R, feedforward, discretisation).",
+                          **{k: (MPCSettings.model_fields[k].annotation, MPCSettings.model_fields[k]) for k in LQR_KEYS})
 
 
 class LQR:
@@ -94,3 +102,7 @@ def make_lqr(ctx: ControllerContext) -> LQR:
         return LQR(settings, ctx.reference, ctx.ts, hashes)
     except ValueError as exc:
         raise InputError(Problem(ctx.source, "lqr", str(exc))) from None
+
+
+LQR_TYPE = ControllerType("lqr", make_lqr, LQROptions, files={"settings": FileOption("mpc")},
+                          summary="frozen-time discrete LQR (control.dlqr) on the MPC's model and weights: h → ∞")

@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from workbench.controllers import ControllerContext
+from workbench.controllers.base import ControllerContext
+from workbench.controllers.registry import ControllerType, FileOption
 from workbench.errors import InputError, SimulationError
 from workbench.mpc.closed_form import decay_powers, hessian_and_gradient, horizon_gain
 from workbench.mpc.discrete import DISCRETISATIONS
@@ -197,3 +198,12 @@ def _settings(ctx: ControllerContext) -> tuple[MPCSettings, dict[str, str]]:
     options = dict(ctx.options)
     path = options.pop("settings", None)
     return load_settings(path, options, ctx.source)
+
+
+#: The options naming files, shared by the MPC-settings controllers (mpc, mpc_qp, lqr).
+SETTINGS_FILE = {"settings": FileOption("mpc")}
+
+MPC_TYPE = ControllerType("mpc", make_mpc, MPCSettings, files=SETTINGS_FILE,
+                          summary="Klančar–Škrjanc MPC, closed form (paper section 5)")
+MPC_QP_TYPE = ControllerType("mpc_qp", make_mpc_qp, MPCSettings, files=SETTINGS_FILE,
+                             summary="the same MPC with the actuator limits inside an OSQP QP")

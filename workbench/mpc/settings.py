@@ -173,9 +173,11 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def load_settings(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
+def load_settings(path: "str | Path | MPCSettings | None" = None, overrides: Mapping[str, Any] | None = None,
                   source: str = "argument --set") -> tuple[MPCSettings, dict[str, str]]:
     """Settings from ``path`` (or the defaults) with ``overrides`` on top; also the file hashes.
+    ``path`` may be an :class:`MPCSettings` object made in Python (its hash is that of its TOML
+    text, :func:`dumps`).
 
     Problems in the file are located in the file (``settings/mpc.toml: mpc.q: ...``); problems
     in the overrides are located in ``source`` (``options of controller 'mpc': mpc.horizon: ...``).
@@ -193,7 +195,12 @@ def load_settings(path: str | Path | None = None, overrides: Mapping[str, Any] |
     """
     hashes: dict[str, str] = {}
     data: dict[str, Any] = {}
-    if path is not None:
+    if isinstance(path, MPCSettings):
+        data = path.model_dump()
+        hashes["settings_sha256"] = sha256_text(dumps(path))
+    elif path is not None:
+        if not isinstance(path, (str, Path)):
+            raise InputError(Problem(source, "settings", f"must be a path or MPCSettings, got {type(path).__name__}"))
         content = read_user_file(path, "mpc")
         raw = parse_toml(content, str(path))
         validate(MPCFile, raw, str(path))
