@@ -21,9 +21,10 @@ import itertools
 from pathlib import Path
 from typing import Any
 
+from workbench.defaults import shipped
 from workbench.bench import Figure, median_time
 
-RULEBASE = Path(__file__).resolve().parents[2] / "rulebases" / "paper.toml"
+RULEBASE = shipped("rulebases/paper.toml")
 TIPPING = RULEBASE.parent / "examples" / "tipping.toml"
 POINTS = 100_000
 
@@ -131,7 +132,7 @@ def suite(quick: bool) -> list[Figure]:
     from workbench.scenario import load_scenario
     from workbench.simulate import simulate
 
-    loaded = load_scenario(RULEBASE.parents[1] / "scenarios" / "paper.toml")
+    loaded = load_scenario(shipped("scenarios/paper.toml"))
     sc = loaded.scenario
     ref = sc.reference()
     ctl = build("fuzzy", ControllerContext(sc.robot, sc.simulation.ts, ref, {"rulebase": str(RULEBASE)}))

@@ -17,9 +17,9 @@ import time
 from pathlib import Path
 
 from workbench.bench import Figure
+from workbench.defaults import shipped
 
-ROOT = Path(__file__).resolve().parents[2]
-EXERCISE = ROOT / "exercises" / "range_lag"
+EXERCISE = shipped("exercises/range_lag")
 
 
 def make_class(folder: Path, n: int) -> None:

@@ -18,8 +18,9 @@ from typing import Any, Callable
 import numpy as np
 
 from workbench.bench import Figure
+from workbench.defaults import shipped
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml"
+SCENARIO = shipped("scenarios/paper.toml")
 HORIZONS = (4, 8, 16, 32)
 #: Steps timed with control.optimal per h (it takes ~0.1 s at h = 4 and ~20 s at h = 32).
 OPTIMAL_SAMPLES = {4: 6, 8: 4, 16: 2, 32: 1}

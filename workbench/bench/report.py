@@ -13,8 +13,7 @@ import time
 from pathlib import Path
 
 from workbench.bench import Figure
-
-ROOT = Path(__file__).resolve().parents[2]
+from workbench.defaults import folder as shipped_folder
 
 
 def suite(quick: bool) -> list[Figure]:
@@ -23,8 +22,7 @@ def suite(quick: bool) -> list[Figure]:
     with tempfile.TemporaryDirectory(prefix="wb-bench-report-") as tmp:
         base = Path(tmp)
         for folder in ("scenarios", "rulebases", "settings", "reports"):
-            if (ROOT / folder).is_dir():
-                shutil.copytree(ROOT / folder, base / folder, ignore=shutil.ignore_patterns("*/", "paper"))
+            shutil.copytree(shipped_folder(folder), base / folder, ignore=shutil.ignore_patterns("*/", "paper"))
         spec, out = base / "reports" / "paper.toml", base / "out"
         t0 = time.perf_counter()
         cold = build_report(spec, out)

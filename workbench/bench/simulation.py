@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from workbench.defaults import shipped
 from workbench.bench import Figure, median_time
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml"
+SCENARIO = shipped("scenarios/paper.toml")
 
 
 def suite(quick: bool) -> list[Figure]:

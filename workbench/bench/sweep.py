@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from workbench.bench import Figure
+from workbench.defaults import shipped
 from workbench.controllers import available
 
 _SPEC = """
@@ -74,7 +75,7 @@ def suite(quick: bool) -> list[Figure]:
     if len(names) < 2:
         names = ["kanayama", "samson"]
     runs = 100 if quick else 1000
-    scenario = Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml"
+    scenario = shipped("scenarios/paper.toml")
     with tempfile.TemporaryDirectory(prefix="wb-bench-sweep-") as tmp:
         spec = Path(tmp) / "bench.toml"
         spec.write_text(_SPEC.format(scenario=scenario.as_posix(), controllers=", ".join(f'"{n}"' for n in names),

@@ -15,7 +15,7 @@ from workbench.cli.group import cli
 
 # Each command module registers its commands on ``cli`` when imported (click is all they import
 # at module level, so ``--help`` stays fast).
-from workbench.cli import bench, fuzzy, grade, mpc, report, run, sweep  # noqa: E402,F401
+from workbench.cli import bench, fuzzy, grade, init, mpc, report, run, sweep  # noqa: E402,F401
 
 __all__ = ["cli", "main"]
 

@@ -50,13 +50,8 @@ def report(spec: Path | None, out: Path | None, watch: bool) -> None:
 
 
 def _default_spec() -> Path:
-    """``reports/paper.toml`` of the current folder, else the one shipped beside the package."""
-    if DEFAULT_SPEC.is_file():
-        return DEFAULT_SPEC
-    from workbench.errors import InputError, Problem
-    from workbench.outputs import package_dir
+    """``reports/paper.toml`` of the current folder, else the one shipped with the package
+    (:func:`workbench.defaults.find`)."""
+    from workbench.defaults import find
 
-    shipped = package_dir().parent / DEFAULT_SPEC
-    if not shipped.is_file():
-        raise InputError(Problem("argument SPEC", "", f"no SPEC given and neither ./{DEFAULT_SPEC} nor {shipped} exists"))
-    return shipped
+    return find(DEFAULT_SPEC.as_posix())

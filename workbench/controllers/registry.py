@@ -142,6 +142,23 @@ class ControllerType:
         """``options`` without the engine option: what determines the law itself."""
         return {k: v for k, v in options.items() if k != self.engine}
 
+    def fingerprint(self) -> str:
+        """What identifies a plug-in's code, for cache keys (a report reruns a plug-in whose source
+        changed): the sha256 of the file its factory is defined in, with its distribution's
+        version when it has one; ``""`` for a built-in (the workbench's version covers those)."""
+        if not self.plugin:
+            return ""
+        import inspect
+
+        from workbench.files import sha256_file
+
+        build = getattr(self.build, "__wrapped__", self.build)
+        try:
+            source = inspect.getsourcefile(build)
+        except TypeError:
+            source = None
+        return sha256_file(source) if source and Path(source).is_file() else self.origin
+
     def option_names(self) -> list[str]:
         """Every option the type documents (typed options and file options)."""
         names = list(getattr(self.options, "model_fields", {}) or {})
@@ -269,6 +286,7 @@ def _guarded(ctype: ControllerType, where: str) -> Factory:
                                                      f"{', '.join(missing)} (see workbench.controllers.Controller)"))
         return PluginController(built, ctype.name)  # type: ignore[return-value]
 
+    build.__wrapped__ = inner  # type: ignore[attr-defined]
     return build
 
 

@@ -20,7 +20,14 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     from workbench.fuzzy.inspection import figure_data
     from workbench.report.fuzzy_plots import write_figures
 
-    paths = list(dict.fromkeys(r.options["rulebase"] for r in planned if r.spec.type == "fuzzy" and "rulebase" in r.options))
+    from workbench.controllers.registry import get
+
+    paths = []
+    for r in planned:   # the rule bases of every controller that reads one (registry kind "rulebase")
+        option = get(r.spec.type, "report spec", "controllers.type").file_option("rulebase")
+        if option is not None and isinstance(r.options.get(option), str):
+            paths.append(r.options[option])
+    paths = list(dict.fromkeys(paths))
     out: list[Section] = []
     for path in paths:
         def draw(path: str = path) -> list[str]:

@@ -43,13 +43,18 @@ class PlannedRun:
 
 def run_key(loaded: LoadedScenario, ctype: str, options: dict[str, Any]) -> str:
     """Cache key of a run (see the module docstring)."""
+    from workbench.controllers.registry import get
+
+    kind = get(ctype, "report spec", "controllers.type")
     files = {}
     opts = {}
     for k, v in sorted(options.items()):
-        if isinstance(v, str) and k in ("rulebase", "settings") and Path(v).is_file():
+        if isinstance(v, str) and k in kind.files and Path(v).is_file():
             files[k] = sha256_file(v)
         else:
             opts[k] = v
+    if kind.plugin:
+        files["plugin_source"] = kind.fingerprint()
     traj = loaded.scenario.trajectory
     extra = ""
     if isinstance(traj, CsvTrajectory) and loaded.path is not None:

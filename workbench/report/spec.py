@@ -27,7 +27,7 @@ Paths in a spec are relative to the spec file. Example (``reports/paper.toml`` i
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar
 
 from pydantic import AfterValidator, Field
 
@@ -44,10 +44,11 @@ class ControllerSpec(Definition):
     """One controller of a report."""
 
     label: Name = Field("", description="name in tables and CSVs; defaults to type (+ engine)")
-    type: str = Field(description="controller registry name: kanayama, samson, fuzzy, mpc, mpc_qp")
-    rulebase: str | None = Field(None, description="fuzzy rule base, relative to the spec")
-    engine: Literal["fast", "skfuzzy"] | None = None
-    settings: str | None = Field(None, description="MPC settings file, relative to the spec")
+    type: str = Field(description="controller registry name (workbench.controllers.available(): the built-ins, "
+                                  "installed plug-ins) or a plug-in's package.module:factory")
+    rulebase: str | None = Field(None, description="rule base of a controller that reads one, relative to the spec")
+    engine: str | None = Field(None, description="engine of a controller that has one (fuzzy: fast, exact, skfuzzy)")
+    settings: str | None = Field(None, description="MPC settings file of a controller that reads one, relative to the spec")
     options: dict[str, Any] = Field(default_factory=dict, description="further controller options")
 
     @property
@@ -110,19 +111,23 @@ class ReportSpec(Definition):
                     problems.append(Problem(source, f"report.scenarios[{i}]", f"scenario file not found: {s}"))
         if controllers is None:
             return problems
-        from workbench.controllers import available
+        from workbench.controllers.registry import get, problem
 
-        valid = available()
         labels: dict[str, int] = {}
         for i, c in enumerate(controllers):
             if c is None:
                 continue
-            if c.type is not None and c.type not in valid:
-                problems.append(Problem(source, f"controllers[{i}].type", unknown_name("controller", c.type, valid)))
-            for key in ("rulebase", "settings"):
-                rel = getattr(c, key)
-                if rel is not None and not (base / rel).is_file():
-                    problems.append(Problem(source, f"controllers[{i}].{key}", f"file not found: {rel}"))
+            bad = problem(c.type, source, f"controllers[{i}].type") if c.type is not None else None
+            if bad is not None:
+                problems.append(bad)
+            ctype = get(c.type) if c.type is not None and bad is None else None
+            for key, kind in (("rulebase", "rulebase"), ("settings", "mpc"), ("engine", None)):
+                if getattr(c, key) is None or ctype is None:
+                    continue
+                if (ctype.file_option(kind) if kind else ctype.engine) is None:
+                    problems.append(Problem(source, f"controllers[{i}].{key}", f"controller '{c.type}' takes no {key}"))
+                elif kind and not (base / getattr(c, key)).is_file():
+                    problems.append(Problem(source, f"controllers[{i}].{key}", f"file not found: {getattr(c, key)}"))
             if c.label is None or c.type is None:
                 continue
             if c.name in labels:
@@ -158,29 +163,31 @@ class LoadedSpec:
         return None if rel is None else (self.path.parent / rel).resolve()
 
     def options(self, c: ControllerSpec) -> dict[str, Any]:
-        """Controller options with paths resolved."""
-        opts = dict(c.options)
-        if c.rulebase is not None:
-            opts["rulebase"] = str(self.resolve(c.rulebase))
-        elif c.type == "fuzzy" and "rulebase" not in opts:
-            # the controller's own default, resolved here so that its hash keys the run and --watch sees it
-            from workbench.controllers.fuzzy import default_rulebase
+        """Controller options with paths resolved: ``rulebase``/``settings``/``engine`` go to the
+        option of that kind of the controller type (:mod:`workbench.controllers.registry`), and
+        every file the type reads by default is named, so that its hash keys the run and --watch
+        sees it."""
+        from workbench.controllers.registry import get
 
-            opts["rulebase"] = str(default_rulebase().resolve())
-        if c.engine is not None:
-            opts["engine"] = c.engine
-        if c.settings is not None:
-            opts["settings"] = str(self.resolve(c.settings))
+        ctype = get(c.type, "report spec", "controllers.type")
+        opts = dict(c.options)
+        for key, kind in (("rulebase", "rulebase"), ("settings", "mpc")):
+            option = ctype.file_option(kind)
+            if getattr(c, key) is not None and option is not None:
+                opts[option] = str(self.resolve(getattr(c, key)))
+        if c.engine is not None and ctype.engine is not None:
+            opts[ctype.engine] = c.engine
+        for option, path in ctype.files_read(opts).items():
+            opts[option] = str((self.path.parent / path).resolve() if option in opts else path.resolve())
         return opts
 
     def input_files(self) -> list[Path]:
         """Every file the report reads: spec, scenarios, rule bases, settings."""
+        from workbench.controllers.registry import get
+
         files = [self.path, *self.scenarios]
         for c in self.controllers:
-            opts = self.options(c)
-            for key in ("rulebase", "settings"):
-                if isinstance(opts.get(key), str):
-                    files.append(Path(opts[key]))
+            files += get(c.type, "report spec", "controllers.type").files_read(self.options(c)).values()
         return list(dict.fromkeys(files))
 
 

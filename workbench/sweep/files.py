@@ -20,26 +20,18 @@ from workbench.files import parse_toml, read_user_text, sha256_text, write_text_
 from workbench.folders import PrivateFolder
 from workbench.sweep import locations as loc
 
-#: controller → its options that name a file.
-FILE_OPTIONS: dict[str, tuple[str, ...]] = {"fuzzy": ("rulebase",), "mpc": ("settings",), "mpc_qp": ("settings",)}
-
-
 def base_files(controller: str, options: dict[str, Any], base: Path, source: str = "sweep spec") -> dict[str, str]:
-    """Texts of the files ``controller`` reads with ``options`` (paths relative to ``base``);
-    the fuzzy controller's default rule base is read too, so its hash enters the run id."""
-    out: dict[str, str] = {}
-    for key in FILE_OPTIONS.get(controller, ()):
-        value = options.get(key)
-        if value is None and controller == "fuzzy":
-            from workbench.controllers.fuzzy import default_rulebase
+    """Texts of the files ``controller`` reads with ``options`` (paths relative to ``base``): its
+    file options in the controller registry; a file it reads by default (the fuzzy controller's
+    rule base) is read too, so its hash enters the run id."""
+    from workbench.controllers.registry import get
 
-            path = default_rulebase()
-        elif value is None:
-            continue
-        else:
-            path = Path(value) if Path(value).is_absolute() else base / value
-        out[key] = read_user_text(path, "rulebase" if key == "rulebase" else "mpc", source=source,
-                                  location=f"options.{controller}.{key}")
+    ctype = get(controller, source, f"options.{controller}")
+    out: dict[str, str] = {}
+    for key, path in ctype.files_read(options).items():
+        if key in options:
+            path = path if path.is_absolute() else base / path
+        out[key] = read_user_text(path, ctype.files[key].kind, source=source, location=f"options.{controller}.{key}")
     return out
 
 
