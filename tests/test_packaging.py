@@ -173,8 +173,8 @@ def test_a_wheel_installed_outside_the_checkout_runs_init_report_and_run(built, 
     html = proj / "reports" / "paper" / "report.html"
     assert f"report: {html.resolve()}" in r.stdout and html.is_file()
     runs = (proj / "reports" / "paper" / "runs.csv").read_text(encoding="utf-8")
-    for controller in ("fuzzy", "mpc", "kanayama", "samson"):
-        assert controller in runs
+    for controller in ("fuzzy_fast", "fuzzy_skfuzzy", "mpc", "kanayama"):   # the paper spec's controllers
+        assert f",{controller}," in runs
 
     # every --controller default: the fuzzy rule base and the MPC settings the package ships,
     # from a folder with no project files at all

@@ -213,7 +213,7 @@ def _scenario(entry: ScenarioEntry, folder: Path, where: str, source: str) -> An
 
 
 def _rubric_problems(scenarios: list[ScenarioEntry | None], rubric: list[Any], source: str) -> list[Problem]:
-    from workbench.controllers import available
+    from workbench.controllers.registry import problem
     from workbench.grading.measures import MEASURES
 
     names = [s.name if known(s, "name") else None for s in scenarios]
@@ -233,8 +233,9 @@ def _rubric_problems(scenarios: list[ScenarioEntry | None], rubric: list[Any], s
         if isinstance(item, MetricItem) and item.max is None and item.min is None:
             problems.append(Problem(source, where, "needs max or min (or both)"))
         controller = getattr(item, "controller", None)
-        if isinstance(item, Beats) and controller is not None and controller not in available():
-            problems.append(Problem(source, f"{where}.controller", unknown_name("controller", controller, available())))
+        bad = problem(controller, source, f"{where}.controller") if isinstance(item, Beats) and controller is not None else None
+        if bad is not None:   # unknown, or a plug-in that cannot be loaded
+            problems.append(bad)
     return problems
 
 

@@ -18,7 +18,8 @@ from typing import Any, Iterable, Iterator
 import numpy as np
 
 from workbench._version import __version__
-from workbench.controllers import ControllerContext, available, factory
+from workbench.controllers import ControllerContext, factory
+from workbench.controllers.registry import problem
 from workbench.disturbance import Disturbance
 from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import sha256_text, validate
@@ -91,6 +92,16 @@ class _Applier:
         self.source = str(spec.path)
         self.files = {c: base_files(c, spec.spec.options.get(c, {}), spec.path.parent, self.source) for c in controllers}
 
+    def path(self, location: str) -> list[str | int]:
+        """The keys of ``location`` after its family; a controller's name is taken whole, so a
+        plug-in named ``package.module:factory`` keeps its dots and colon."""
+        rest = location.split(".", 1)[1]
+        if _family(location) == "controllers":
+            for name in sorted(self.controllers, key=len, reverse=True):
+                if ":" in name and rest.startswith(name + "."):
+                    return [name, *loc.parse_path(rest[len(name) + 1:])]
+        return loc.parse_path(rest)
+
     def check(self, location: str) -> str | None:
         """``None`` if ``location`` names something, else why not."""
         family = _family(location)
@@ -100,7 +111,7 @@ class _Applier:
             return (f"unknown location '{location}': must start with scenario., controllers. or be one of "
                     f"{', '.join(loc.START)}")
         try:
-            path = loc.parse_path(location.split(".", 1)[1]) if "." in location else []
+            path = self.path(location) if "." in location else []
         except ValueError as exc:
             return str(exc)
         if not path:
@@ -142,7 +153,7 @@ class _Applier:
             if family == "start":
                 start[location.split(".")[1]] = value
                 continue
-            path = loc.parse_path(location.split(".", 1)[1])
+            path = self.path(location)
             if family == "scenario":
                 if path[0] == "disturbance" and data.get("disturbance") is None:
                     data = dict(data, disturbance=self.template["disturbance"])
@@ -222,11 +233,11 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
     s, source = spec.spec, str(spec.path)
     names = list(dict.fromkeys(controllers or s.controllers))
     problems: list[Problem] = []
-    valid = available()
-    for i, n in enumerate(names):
-        if n not in valid:
-            where = f"controllers[{s.controllers.index(n)}]" if n in s.controllers else ""
-            problems.append(Problem(source if where else "argument --controller", where, unknown_name("controller", n, valid)))
+    for n in names:
+        where = f"controllers[{s.controllers.index(n)}]" if n in s.controllers else ""
+        bad = problem(n, source if where else "argument --controller", where)
+        if bad is not None:   # unknown, or a plug-in that cannot be loaded
+            problems.append(bad)
     problems += report_problems(spec, source)
     if not any(p.location.endswith(".linspace") for p in problems):
         total, product = count_runs(spec, names)

@@ -146,13 +146,13 @@ class SweepSpec(Definition):
     def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
         """Controllers are registered, the base scenario exists, every axis has one kind of
         values; the checks that need the scenario are in :func:`workbench.sweep.plan.plan`."""
-        from workbench.controllers import available
+        from workbench.controllers.registry import problem
 
         problems = []
-        valid = available()
         for i, name in enumerate(parts.get("controllers") or []):
-            if name is not None and name not in valid:
-                problems.append(Problem(source, f"controllers[{i}]", unknown_name("controller", name, valid)))
+            bad = problem(name, source, f"controllers[{i}]") if name is not None else None
+            if bad is not None:   # unknown, or a plug-in that cannot be loaded
+                problems.append(bad)
         scenario = parts.get("scenario")
         if scenario is not None:
             path = Path(scenario) if Path(scenario).is_absolute() else context.get("base", Path(".")) / scenario
