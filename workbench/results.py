@@ -87,6 +87,13 @@ class Result:
         """The run as a tidy DataFrame, one row per step (the ``steps.csv`` schema)."""
         return steps_frame([self])
 
+    def plot(self, ax: Any = None) -> Any:
+        """The run's path against the reference, its errors and commands, as a matplotlib
+        figure (or the path alone on ``ax``); matplotlib is imported here, from the report layer."""
+        from workbench.report.result_plot import plot_result
+
+        return plot_result(self, ax)
+
 
 def steps_frame(results: Sequence[Result]) -> "pd.DataFrame":
     """One tidy DataFrame of all steps of ``results`` (diagnostics as ``diag_<name>``)."""

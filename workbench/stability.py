@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, overload
 
 import control
 import numpy as np
@@ -49,13 +50,45 @@ UNITS = {"t": "s", "v_ref": "m/s", "omega_ref": "rad/s", "k11": "1/s", "k12": "1
          "k21": "rad/(s m)", "k22": "rad/(s m)", "k23": "1/s", "offset_v": "m/s", "offset_omega": "rad/s"}
 
 
+class ClosedLoops(Sequence["control.StateSpace"]):
+    """The frozen-time closed loops of a :class:`StabilityTable`, one discrete
+    ``control.StateSpace`` per sample, built when asked for (a long run holds thousands):
+
+        e(k+1) = (A(k) − B(k) K(k)) e(k) + B(k) w(k),   y = e
+
+    (``w`` is a command offset added to the law's correction: ``control.step_response`` of it is
+    the loop's answer to a step disturbance of (v, ω); states, outputs ``e1 e2 e3``, inputs
+    ``w_v w_omega``, ``dt = ts``). ``control.poles(loops[k])`` are the table's poles of step k."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, k: np.ndarray, ts: float):
+        self._a, self._b, self._k, self.ts = a, b, k, ts
+
+    def __len__(self) -> int:
+        return len(self._a)
+
+    @overload
+    def __getitem__(self, i: int) -> control.StateSpace: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[control.StateSpace]: ...
+
+    def __getitem__(self, i: int | slice) -> control.StateSpace | list[control.StateSpace]:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        a, b, k = self._a[i], self._b[i], self._k[i]
+        return control.ss(a - b @ k, b, np.eye(3), np.zeros((3, 2)), dt=self.ts, name=f"closed_loop_{int(i) % len(self)}",
+                          states=["e1", "e2", "e3"], outputs=["e1", "e2", "e3"], inputs=["w_v", "w_omega"])
+
+
 @dataclass
 class StabilityTable:
-    """Per-step results (one array per column of :data:`COLUMNS`) and how they were made."""
+    """Per-step results (one array per column of :data:`COLUMNS`) and how they were made;
+    :attr:`systems` gives the closed loop of every step as a ``control.StateSpace``."""
 
     controller: str
     columns: dict[str, np.ndarray]
     meta: dict[str, Any] = field(default_factory=dict)
+    systems: ClosedLoops | None = None
 
     @property
     def unstable_steps(self) -> np.ndarray:
@@ -149,6 +182,7 @@ def analyse(controller: Controller, reference: Reference, ts: float, n: int | No
     n = len(reference) if n is None else n
     own = hasattr(controller, "command_gain") and hasattr(controller, "model")
     rows = np.zeros((n, len(COLUMNS)))
+    a_k, b_k, k_k = np.zeros((n, 3, 3)), np.zeros((n, 3, 2)), np.zeros((n, 2, 3))
     if not own:
         a_all, b_all = discretise(reference.v[:n], reference.omega[:n], ts, method)
     for k in range(n):
@@ -160,6 +194,7 @@ def analyse(controller: Controller, reference: Reference, ts: float, n: int | No
         else:
             a, b = a_all[k], b_all[k]
             gain, offset, smooth = numerical_gain(controller, r, delta)
+        a_k[k], b_k[k], k_k[k] = a, b, gain
         closed = control.ss(a - b @ gain, b, np.eye(3), np.zeros((3, 2)), dt=ts)
         poles = np.asarray(control.poles(closed), dtype=complex)
         poles = poles[np.argsort(-np.abs(poles), kind="stable")]
@@ -175,7 +210,7 @@ def analyse(controller: Controller, reference: Reference, ts: float, n: int | No
     meta = {"controller": controller.name, "gain": "own closed form" if own else f"central differences, delta = {delta:g}",
             "model": getattr(getattr(controller, "settings", None), "discretisation", method) if own else method,
             "ts": ts, "ctrb_tol": ctrb_tol}
-    return StabilityTable(controller.name, columns, meta)
+    return StabilityTable(controller.name, columns, meta, ClosedLoops(a_k, b_k, k_k, ts))
 
 
 def write_csv(table: StabilityTable, path: Any) -> None:

@@ -1,0 +1,41 @@
+"""``Result.plot()``: one run at a glance (matplotlib lives in the report layer)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def plot_result(result: Any, ax: Any = None) -> Any:
+    """The path of ``result`` (a :class:`~workbench.results.Result`) against its reference, and
+    (on a new figure) the range and heading errors and the applied commands over time. With
+    ``ax`` given, only the path is drawn on it and ``ax`` is returned; else the new
+    ``matplotlib.figure.Figure`` (not attached to pyplot: show it in a notebook, or save it)."""
+    from matplotlib.figure import Figure
+
+    c = result.columns
+    label = f"{result.controller} on {result.scenario}"
+    if ax is not None:
+        _path(ax, c, label)
+        return ax
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    left, mid, right = fig.subplots(1, 3)
+    _path(left, c, label)
+    mid.plot(c["t"], c["range_error"], label="range error ε_b [m]")
+    mid.plot(c["t"], c["heading_error"], label="heading error ε_ϑ [rad]", alpha=0.7)
+    mid.set(xlabel="t [s]", title="errors")
+    mid.legend(fontsize="small")
+    right.plot(c["t"], c["v"], label="v [m/s]")
+    right.plot(c["t"], c["omega"], label="ω [rad/s]", alpha=0.7)
+    right.set(xlabel="t [s]", title="applied commands")
+    right.legend(fontsize="small")
+    total = result.metrics.get("total_error")
+    fig.suptitle(label + (f": total error {total:.3f} m" if total is not None else ""))
+    return fig
+
+
+def _path(ax: Any, c: dict[str, Any], label: str) -> None:
+    ax.plot(c["x_ref"], c["y_ref"], "k--", lw=1, label="reference")
+    ax.plot(c["x"], c["y"], lw=1.5, label=label)
+    ax.plot(c["x"][:1], c["y"][:1], "o", ms=4, color="C0")
+    ax.set(xlabel="x [m]", ylabel="y [m]", title="path", aspect="equal")
+    ax.legend(fontsize="small")
