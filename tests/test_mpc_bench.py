@@ -15,6 +15,7 @@ def test_quick_suite_reports_all_figures() -> None:
             assert f"mpc_step_{kind}_h{h}" in figures
         assert f"mpc_qp_step_h{h}" in figures
     assert "mpc_step_control_optimal_h4" in figures
+    assert "lqr_step" in figures and "lqr_gain_schedule_build" in figures   # issue 14: LQR beside the MPC
     exp = figures["mpc_closed_form_h_exponent"]
     assert math.isfinite(exp.value) and exp.target_met is not None
     assert all(math.isfinite(f.value) and f.value > 0 for n, f in figures.items() if n != "mpc_closed_form_h_exponent")

@@ -1,6 +1,7 @@
 """Benchmark: the MPC step for h in {4, 8, 16, 32}, side by side with python-control built every
 step and with ``control.optimal`` on the same problem; the constrained QP step; the growth
-exponent of the closed form in h.
+exponent of the closed form in h; the LQR step (its gains precomputed along the reference by
+``control.dlqr``) beside the MPC's, and the time of that precomputation.
 
 Every figure is the median over per-step timings (``perf_counter_ns``) of the controller's work
 along the paper scenario's reference, the robot held 5 cm / 0.05 rad off the reference so the
@@ -44,6 +45,7 @@ def _per_step_median(step: Callable[[int], Any], ks: list[int], passes: int) -> 
 def suite(quick: bool) -> list[Figure]:
     """The MPC figures (see the module docstring)."""
     from workbench.controllers import ControllerContext
+    from workbench.controllers.lqr import make_lqr
     from workbench.controllers.mpc import make_mpc, make_mpc_qp
     from workbench.mpc.closed_form import decay_powers, horizon_gain
     from workbench.mpc.model import python_control_matrices
@@ -97,6 +99,18 @@ def suite(quick: bool) -> list[Figure]:
             figures.append(Figure(f"mpc_step_control_optimal_h{h}", opt_time * 1e3, "ms", "", None,
                                   f"control.optimal.solve_ocp (SLSQP) on the same problem, median of {len(ks_opt)} step(s); "
                                   f"{opt_time / closed[h]:.0f}x the closed form"))
+    context = ControllerContext(sc.robot, ts, ref, {})
+    t0 = time.perf_counter()
+    lqr = make_lqr(context)
+    build_s = time.perf_counter() - t0
+    lqr_step = _per_step_median(lambda k: lqr.step(points[k].t, poses[k], points[k]), ks_all, passes)
+    figures += [
+        Figure("lqr_step", lqr_step * 1e6, "µs", "", None,
+               f"median over {len(ks_all) * passes} steps, same reference and offset; {closed[4] / lqr_step:.2f}x faster "
+               f"than the MPC closed form at h = 4, {closed[HORIZONS[-1]] / lqr_step:.1f}x at h = {HORIZONS[-1]}"),
+        Figure("lqr_gain_schedule_build", build_s * 1e3, "ms", "", None,
+               f"control.dlqr at each of the {len(ref)} reference samples, once per run"),
+    ]
     hs = np.array(HORIZONS, dtype=float)
     exponent = float(np.polyfit(np.log(hs), np.log([closed[h] for h in HORIZONS]), 1)[0])
     figures.append(Figure("mpc_closed_form_h_exponent", exponent, "1", "<= 2 (no worse than quadratic)", exponent <= 2.0,
