@@ -162,8 +162,9 @@ def make_fuzzy(ctx: ControllerContext) -> FuzzyController:
     elif given is not None and not isinstance(given, str):
         raise InputError(Problem(ctx.source, "fuzzy.rulebase", f"must be a path or a rule base, got {type(given).__name__}"))
     opts = validate(FuzzyOptions, options, ctx.source)
-    path = None if rb is not None else Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
+    path: Path | None = None
     if rb is None:
+        path = Path(opts.rulebase) if opts.rulebase is not None else default_rulebase()
         rb = load(path)
     where = str(path) if path is not None else f"rule base '{rb.name}' (in memory)"
     policy = opts.no_rule_fired

@@ -42,8 +42,9 @@ LQR_KEYS = ("q", "r", "feedforward", "discretisation")
 
 #: LQR's typed options: those keys of :class:`~workbench.mpc.settings.MPCSettings`, with their
 #: one documented default each (validated by the MPC settings' own checks when built).
+_LQR_FIELDS: dict[str, Any] = {k: (MPCSettings.model_fields[k].annotation, MPCSettings.model_fields[k]) for k in LQR_KEYS}
 LQROptions = create_model("LQROptions", __doc__="The MPC settings keys LQR reads (Q, R, feedforward, discretisation).",
-                          **{k: (MPCSettings.model_fields[k].annotation, MPCSettings.model_fields[k]) for k in LQR_KEYS})
+                          **_LQR_FIELDS)
 
 
 class LQR:

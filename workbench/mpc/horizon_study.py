@@ -1,0 +1,84 @@
+"""What the MPC's horizon h → ∞ converges to: total error against h for three readings of the
+MPC, with the frozen-time LQR (:mod:`workbench.controllers.lqr`) as the limit line.
+
+- ``A_r = 0, A frozen``: the MPC minimises Σ eᵀQe + uᵀRu over h steps of the model frozen at
+  A(k): its first move converges to the infinite-horizon LQR gain of (A(k), B(k), Q, R), which
+  is what ``lqr`` applies. The total errors converge to the LQR's.
+- ``A_r = 0``: the same cost on the time-varying prediction A(k+i); the limit is close to, but
+  not exactly, the frozen-time LQR.
+- ``A_r = 0.65·I`` (the documented default): the MPC tracks the decaying reference error
+  A_rⁱ e(k) rather than zero, so its limit is another law with another total error.
+
+Run ``python -m workbench.mpc.horizon_study [OUT]`` to write ``horizon.csv`` and
+``horizon.png`` (default ``docs/studies/``; see ``docs/studies/horizon.md``).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+#: The MPC variants: label → options of the ``mpc`` controller.
+VARIANTS: dict[str, dict[str, Any]] = {
+    "A_r = 0, A frozen": {"a_r": [[0.0, 0, 0], [0, 0.0, 0], [0, 0, 0.0]], "frozen_a": True},
+    "A_r = 0": {"a_r": [[0.0, 0, 0], [0, 0.0, 0], [0, 0, 0.0]]},
+    "A_r = 0.65 I (default)": {},
+}
+HORIZONS = (1, 2, 4, 8, 16, 32, 64, 128)
+
+
+def study(scenario: Any, horizons: tuple[int, ...] = HORIZONS, progress: Any = None) -> tuple[list[dict[str, Any]], float]:
+    """Rows ``{variant, h, total_error}`` for every variant and horizon, and the LQR's total error."""
+    from workbench.api import scenario as load, simulate
+
+    loaded = load(scenario)
+    rows = []
+    for label, options in VARIANTS.items():
+        for h in horizons:
+            if progress:
+                progress(f"{loaded.name}: {label}, h = {h}")
+            res = simulate(loaded, "mpc", horizon=h, **options)
+            rows.append({"scenario": loaded.name, "variant": label, "h": h, "total_error": res.metrics["total_error"]})
+    return rows, simulate(loaded, "lqr").metrics["total_error"]
+
+
+def figure(results: dict[str, tuple[list[dict[str, Any]], float]]) -> Any:
+    """Total error against h (log axis), one panel per scenario, the LQR's value as a line."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2 * len(results), 4), layout="constrained")
+    axes = fig.subplots(1, len(results), squeeze=False)[0]
+    for ax, (name, (rows, lqr)) in zip(axes, results.items()):
+        for i, label in enumerate(VARIANTS):
+            pts = [(r["h"], r["total_error"]) for r in rows if r["variant"] == label]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=f"C{i}", label=label, ms=4)
+        ax.axhline(lqr, color="k", ls="--", lw=1, label=f"LQR (control.dlqr): {lqr:.4f}")
+        ax.set(xscale="log", xlabel="MPC horizon h [samples]", ylabel="total error [m]", title=f"scenario {name}")
+        ax.legend(fontsize="small")
+    fig.suptitle("MPC total error against h: A_r = 0 with A frozen converges to the frozen-time LQR")
+    return fig
+
+
+def main(argv: list[str]) -> None:
+    from workbench.defaults import shipped
+    from workbench.files import write_text_atomic
+
+    out = Path(argv[0]) if argv else Path("docs/studies")
+    out.mkdir(parents=True, exist_ok=True)
+    results = {n: study(shipped(f"scenarios/{n}.toml"), progress=lambda m: print(m, file=sys.stderr))
+               for n in ("paper", "figure8")}
+    lines = ["scenario,variant,h,total_error"]
+    for name, (rows, lqr) in results.items():
+        lines += [f"{r['scenario']},{r['variant']},{r['h']},{r['total_error']:.6f}" for r in rows]
+        lines.append(f"{name},LQR,inf,{lqr:.6f}")
+    write_text_atomic(out / "horizon.csv", "\n".join(lines) + "\n")
+    fig = figure(results)
+    tmp = out / ".horizon.png.tmp"
+    fig.savefig(tmp, format="png", dpi=110)
+    tmp.replace(out / "horizon.png")
+    print(out.resolve() / "horizon.csv")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
