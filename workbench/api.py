@@ -27,8 +27,6 @@ import numpy as np
 from workbench.errors import InputError, Problem
 
 if TYPE_CHECKING:
-    import control
-
     from workbench.controllers.base import Controller
     from workbench.mpc.settings import MPCSettings
     from workbench.results import Result
@@ -123,7 +121,7 @@ def stability(scenario_: Any, controller: "str | Controller", method: str = "eul
     return analyse(controller, loaded.reference(), sc.simulation.ts, sc.n_steps, method)
 
 
-def error_model(v_r: float, omega_r: float) -> "control.StateSpace":
+def error_model(v_r: float, omega_r: float) -> Any:
     """The continuous tracking-error model at the reference point (v_r [m/s], ω_r [rad/s]) as a
     ``control.StateSpace`` (paper Eq. 24: states = outputs e1 e2 e3, inputs u1 u2)."""
     from workbench.mpc.model import continuous_model
@@ -131,7 +129,7 @@ def error_model(v_r: float, omega_r: float) -> "control.StateSpace":
     return continuous_model(float(v_r), float(omega_r))
 
 
-def sampled_error_model(v_r: float, omega_r: float, ts: float, method: str = "euler") -> "control.StateSpace":
+def sampled_error_model(v_r: float, omega_r: float, ts: float, method: str = "euler") -> Any:
     """:func:`error_model` sampled at ``ts`` [s] by ``control.sample_system`` (``euler`` is the
     paper's Eq. 25; also ``zoh``, ``tustin``)."""
     from workbench.mpc.model import SAMPLE_METHODS, sampled_model
@@ -152,7 +150,7 @@ def tracking_error(x: Any, y: Any, theta: Any, x_ref: Any, y_ref: Any, theta_ref
     return tracking_errors(*args)
 
 
-def closed_loop(scenario_: Any, controller: "str | Controller", **options: Any) -> "control.NonlinearIOSystem":
+def closed_loop(scenario_: Any, controller: "str | Controller", **options: Any) -> Any:
     """The robot (with its actuator limits) and the controller as one discrete-time
     ``control.NonlinearIOSystem`` (``dt = Ts``) driven by the scenario's reference
     (:mod:`workbench.iosys`): ``control.input_output_response`` of it is :func:`simulate`."""

@@ -43,23 +43,6 @@ def study(scenario: Any, horizons: tuple[int, ...] = HORIZONS, progress: Any = N
     return rows, simulate(loaded, "lqr").metrics["total_error"]
 
 
-def figure(results: dict[str, tuple[list[dict[str, Any]], float]]) -> Any:
-    """Total error against h (log axis), one panel per scenario, the LQR's value as a line."""
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(5.2 * len(results), 4), layout="constrained")
-    axes = fig.subplots(1, len(results), squeeze=False)[0]
-    for ax, (name, (rows, lqr)) in zip(axes, results.items()):
-        for i, label in enumerate(VARIANTS):
-            pts = [(r["h"], r["total_error"]) for r in rows if r["variant"] == label]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=f"C{i}", label=label, ms=4)
-        ax.axhline(lqr, color="k", ls="--", lw=1, label=f"LQR (control.dlqr): {lqr:.4f}")
-        ax.set(xscale="log", xlabel="MPC horizon h [samples]", ylabel="total error [m]", title=f"scenario {name}")
-        ax.legend(fontsize="small")
-    fig.suptitle("MPC total error against h: A_r = 0 with A frozen converges to the frozen-time LQR")
-    return fig
-
-
 def main(argv: list[str]) -> None:
     from workbench.defaults import shipped
     from workbench.files import write_text_atomic
@@ -73,7 +56,9 @@ def main(argv: list[str]) -> None:
         lines += [f"{r['scenario']},{r['variant']},{r['h']},{r['total_error']:.6f}" for r in rows]
         lines.append(f"{name},LQR,inf,{lqr:.6f}")
     write_text_atomic(out / "horizon.csv", "\n".join(lines) + "\n")
-    fig = figure(results)
+    from workbench.report.result_plot import horizon_figure
+
+    fig = horizon_figure(results, VARIANTS)
     tmp = out / ".horizon.png.tmp"
     fig.savefig(tmp, format="png", dpi=110)
     tmp.replace(out / "horizon.png")

@@ -39,3 +39,21 @@ def _path(ax: Any, c: dict[str, Any], label: str) -> None:
     ax.plot(c["x"][:1], c["y"][:1], "o", ms=4, color="C0")
     ax.set(xlabel="x [m]", ylabel="y [m]", title="path", aspect="equal")
     ax.legend(fontsize="small")
+
+
+def horizon_figure(results: dict[str, tuple[list[dict[str, Any]], float]], variants: Any) -> Any:
+    """The MPC horizon study (:mod:`workbench.mpc.horizon_study`): total error against h (log
+    axis) per variant, one panel per scenario, the LQR's value as a line."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5.2 * len(results), 4), layout="constrained")
+    axes = fig.subplots(1, len(results), squeeze=False)[0]
+    for ax, (name, (rows, lqr)) in zip(axes, results.items()):
+        for i, label in enumerate(variants):
+            pts = [(r["h"], r["total_error"]) for r in rows if r["variant"] == label]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=f"C{i}", label=label, ms=4)
+        ax.axhline(lqr, color="k", ls="--", lw=1, label=f"LQR (control.dlqr): {lqr:.4f}")
+        ax.set(xscale="log", xlabel="MPC horizon h [samples]", ylabel="total error [m]", title=f"scenario {name}")
+        ax.legend(fontsize="small")
+    fig.suptitle("MPC total error against h: A_r = 0 with A frozen converges to the frozen-time LQR")
+    return fig
