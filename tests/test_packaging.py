@@ -181,7 +181,7 @@ def test_a_wheel_installed_outside_the_checkout_runs_init_report_and_run(built, 
     bare = home / "bare"
     bare.mkdir()
     (bare / "s.toml").write_bytes(shipped("scenarios/paper.toml").read_bytes())
-    r = subprocess.run([str(wb), "run", "s.toml", "--controller", "fuzzy", "mpc", "lqr", "kanayama", "samson"],
+    r = subprocess.run([str(wb), "run", "s.toml", "--controller", "fuzzy", "mpc", "mpc_qp", "lqr", "kanayama", "samson"],
                        capture_output=True, text=True, cwd=bare, env=env, timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     assert (bare / "runs" / "s").is_dir() and not (env_dir / "lib").joinpath("runs").exists()

@@ -99,7 +99,7 @@ def test_approach_and_tracking_add_up_to_the_total_and_match_the_steps(built):
     approach = [c for c in split.columns if c.startswith("approach t <")][0]
     tracking = [c for c in split.columns if c.startswith("tracking t ≥")][0]
     t_a = float(re.search(r"< ([\d.]+) s", approach).group(1))
-    assert len(split) == len(runs) == 12
+    assert len(split) == len(runs) == 16   # 8 controllers (with samson and lqr, issue 14) x 2 scenarios
     assert (split[approach] + split[tracking]).to_numpy() == pytest.approx(split["total_error [m]"].to_numpy(), rel=1e-7)
     shown = {"fuzzy_fast": "fuzzy (lookup table)", "fuzzy_skfuzzy": "fuzzy (scikit-fuzzy)"}
     for (scn, label), run in steps.groupby(["scenario", "controller"]):   # independent: the raw steps

@@ -9,8 +9,9 @@ MPC, with the frozen-time LQR (:mod:`workbench.controllers.lqr`) as the limit li
 - ``A_r = 0.65·I`` (the documented default): the MPC tracks the decaying reference error
   A_rⁱ e(k) rather than zero, so its limit is another law with another total error.
 
-Run ``python -m workbench.mpc.horizon_study [OUT]`` to write ``horizon.csv`` and
-``horizon.png`` (default ``docs/studies/``; see ``docs/studies/horizon.md``).
+Run ``python -m workbench.mpc.horizon_study [OUT [SCENARIO...]]`` to write ``horizon.csv`` and
+``horizon.png`` (default ``docs/studies/``, scenarios ``paper figure8`` of the shipped ones; see
+``docs/studies/horizon.md``).
 """
 
 from __future__ import annotations
@@ -48,9 +49,10 @@ def main(argv: list[str]) -> None:
     from workbench.files import write_text_atomic
 
     out = Path(argv[0]) if argv else Path("docs/studies")
+    names = argv[1:] or ["paper", "figure8"]
     out.mkdir(parents=True, exist_ok=True)
     results = {n: study(shipped(f"scenarios/{n}.toml"), progress=lambda m: print(m, file=sys.stderr))
-               for n in ("paper", "figure8")}
+               for n in names}
     lines = ["scenario,variant,h,total_error"]
     for name, (rows, lqr) in results.items():
         lines += [f"{r['scenario']},{r['variant']},{r['h']},{r['total_error']:.6f}" for r in rows]
