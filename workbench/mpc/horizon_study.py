@@ -9,7 +9,8 @@ MPC, with the frozen-time LQR (:mod:`workbench.controllers.lqr`) as the limit li
 - ``A_r = 0.65·I`` (the documented default): the MPC tracks the decaying reference error
   A_rⁱ e(k) rather than zero, so its limit is another law with another total error.
 
-Run ``python -m workbench.mpc.horizon_study [OUT [SCENARIO...]]`` to write ``horizon.csv`` and
+Run ``python -m workbench.mpc.horizon_study [OUT [SCENARIO...]]`` (``OUT --redraw`` redraws
+the figure from the CSV) to write ``horizon.csv`` and
 ``horizon.png`` (default ``docs/studies/``, scenarios ``paper figure8`` of the shipped ones; see
 ``docs/studies/horizon.md``).
 """
@@ -44,26 +45,56 @@ def study(scenario: Any, horizons: tuple[int, ...] = HORIZONS, progress: Any = N
     return rows, simulate(loaded, "lqr").metrics["total_error"]
 
 
-def main(argv: list[str]) -> None:
-    from workbench.defaults import shipped
-    from workbench.files import write_text_atomic
+def read_csv(path: Path) -> dict[str, tuple[list[dict[str, Any]], float]]:
+    """The results of a written ``horizon.csv`` (for redrawing the figure without rerunning)."""
+    import csv
 
-    out = Path(argv[0]) if argv else Path("docs/studies")
-    names = argv[1:] or ["paper", "figure8"]
-    out.mkdir(parents=True, exist_ok=True)
-    results = {n: study(shipped(f"scenarios/{n}.toml"), progress=lambda m: print(m, file=sys.stderr))
-               for n in names}
-    lines = ["scenario,variant,h,total_error"]
-    for name, (rows, lqr) in results.items():
-        lines += [f"{r['scenario']},{r['variant']},{r['h']},{r['total_error']:.6f}" for r in rows]
-        lines.append(f"{name},LQR,inf,{lqr:.6f}")
-    write_text_atomic(out / "horizon.csv", "\n".join(lines) + "\n")
+    out: dict[str, tuple[list[dict[str, Any]], float]] = {}
+    with open(path, encoding="utf-8", newline="") as fh:
+        for row in csv.DictReader(fh):
+            rows, lqr = out.get(row["scenario"], ([], float("nan")))
+            if row["variant"] == "LQR":
+                lqr = float(row["total_error"])
+            else:
+                rows.append({"scenario": row["scenario"], "variant": row["variant"], "h": int(row["h"]),
+                             "total_error": float(row["total_error"])})
+            out[row["scenario"]] = (rows, lqr)
+    return out
+
+
+def draw(out: Path, results: dict[str, tuple[list[dict[str, Any]], float]]) -> None:
+    """Write ``horizon.png`` (atomically) from ``results``."""
     from workbench.report.result_plot import horizon_figure
 
     fig = horizon_figure(results, VARIANTS)
     tmp = out / ".horizon.png.tmp"
     fig.savefig(tmp, format="png", dpi=110)
     tmp.replace(out / "horizon.png")
+
+
+def main(argv: list[str]) -> None:
+    from workbench.defaults import shipped
+    from workbench.files import write_text_atomic
+
+    out = Path(argv[0]) if argv else Path("docs/studies")
+    names = argv[1:] or ["paper", "figure8"]
+    if names == ["--redraw"]:   # the figure again from the CSV already written
+        draw(out, read_csv(out / "horizon.csv"))
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    results = {n: study(shipped(f"scenarios/{n}.toml"), progress=lambda m: print(m, file=sys.stderr))
+               for n in names}
+    import csv
+    import io
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")   # variant labels hold commas: quoted
+    writer.writerow(["scenario", "variant", "h", "total_error"])
+    for name, (rows, lqr) in results.items():
+        writer.writerows([r["scenario"], r["variant"], r["h"], f"{r['total_error']:.6f}"] for r in rows)
+        writer.writerow([name, "LQR", "inf", f"{lqr:.6f}"])
+    write_text_atomic(out / "horizon.csv", buf.getvalue())
+    draw(out, results)
     print(out.resolve() / "horizon.csv")
 
 

@@ -43,17 +43,30 @@ def _path(ax: Any, c: dict[str, Any], label: str) -> None:
 
 def horizon_figure(results: dict[str, tuple[list[dict[str, Any]], float]], variants: Any) -> Any:
     """The MPC horizon study (:mod:`workbench.mpc.horizon_study`): total error against h (log
-    axis) per variant, one panel per scenario, the LQR's value as a line."""
+    axis) per variant, one panel per scenario, the LQR's value as a line. The y axis shows h ≥ 2
+    (h = 1 is far off the scale; its values are written in the panel)."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(5.2 * len(results), 4), layout="constrained")
+    fig = Figure(figsize=(6.4 * len(results), 4.4), layout="constrained")
     axes = fig.subplots(1, len(results), squeeze=False)[0]
     for ax, (name, (rows, lqr)) in zip(axes, results.items()):
+        shown = [lqr]
+        off = []
         for i, label in enumerate(variants):
-            pts = [(r["h"], r["total_error"]) for r in rows if r["variant"] == label]
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", color=f"C{i}", label=label, ms=4)
+            every = sorted((r["h"], r["total_error"]) for r in rows if r["variant"] == label)
+            pts = [p for p in every if p[0] >= 2]
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=f"C{i}", label=label, ms=4,
+                    ls=(0, (4, 2)) if i == 0 else "-", zorder=3 - i)
+            shown += [e for _, e in pts]
+            off += [f"{label}: {e:.1f}" for h, e in every if h == 1]
         ax.axhline(lqr, color="k", ls="--", lw=1, label=f"LQR (control.dlqr): {lqr:.4f}")
+        lo, hi = min(shown), max(shown)
+        pad = 0.08 * (hi - lo or 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
         ax.set(xscale="log", xlabel="MPC horizon h [samples]", ylabel="total error [m]", title=f"scenario {name}")
-        ax.legend(fontsize="small")
-    fig.suptitle("MPC total error against h: A_r = 0 with A frozen converges to the frozen-time LQR")
+        if off:
+            ax.text(0.98, 0.5, "h = 1 (off scale):\n" + "\n".join(off), transform=ax.transAxes, ha="right",
+                    va="center", fontsize="small")
+        ax.legend(fontsize="small", loc="upper right")
+    fig.suptitle("MPC total error against h; A_r = 0 with A frozen ends at the frozen-time LQR")
     return fig
