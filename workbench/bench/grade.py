@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 from workbench.bench import Figure
+from workbench.defaults import shipped
 
-ROOT = Path(__file__).resolve().parents[2]
-EXERCISE = ROOT / "exercises" / "range_lag"
-TIPPING = ROOT / "exercises" / "tipping"
+EXERCISE = shipped("exercises/range_lag")
+TIPPING = shipped("exercises/tipping")
 
 
 def make_class(folder: Path, n: int) -> None:
