@@ -213,7 +213,7 @@ def test_limit_makes_only_the_tasks_it_runs(tmp_path, monkeypatch):
         return real(self, assign, seed)
 
     monkeypatch.setattr(plan_mod._Applier, "apply", count)
-    s = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=1, limit=2)
+    s = run_sweep(_spec(tmp_path, text), tmp_path / "out", workers=1, limit=2, fmt="csv")   # 1.1 M step rows: auto would pick Parquet
     made = [a for a in applied if a is not None]   # probes pass seed None; tasks their disturbance seed
     assert (s.ok, len(made)) == (2, 2)
     assert len(pd.read_csv(tmp_path / "out" / "runs.csv")) == 2

@@ -10,6 +10,7 @@ module only holds and writes them, so it imports nothing of the simulation.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
@@ -158,31 +159,129 @@ def write_results(out: str | Path, results: Sequence[Result], failures: Iterable
     return paths
 
 
-def load_steps(path: str | Path) -> "pd.DataFrame":
-    """Load a ``steps.csv`` (file or folder) with categoricals for ids and names."""
+#: A Parquet part of a result folder's ``runs/`` or ``steps/`` (written whole, then renamed).
+PART = re.compile(r"part-[0-9]+-[0-9]+\.parquet")
+
+#: CSV rows read at a time when only some runs are asked for (bounded memory).
+CSV_CHUNK_ROWS = 200_000
+
+
+def parquet_parts(folder: Path) -> list[Path]:
+    """The complete Parquet parts in ``folder`` (temporary files of a write in progress excluded)."""
+    return sorted(p for p in folder.glob("*.parquet") if PART.fullmatch(p.name)) if folder.is_dir() else []
+
+
+def table_source(folder: str | Path, table: str) -> tuple[str, Path]:
+    """Where the ``table`` (``"steps"`` or ``"runs"``) of a result folder is: ``("csv", file)`` or
+    ``("parquet", parts folder)``; a CSV file passed directly is taken as it is."""
+    path = Path(folder)
+    if path.is_file():
+        return "csv", path
+    if (path / f"{table}.csv").exists():
+        return "csv", path / f"{table}.csv"
+    if parquet_parts(path / table) or (path / table).is_dir():
+        return "parquet", path / table
+    raise FileNotFoundError(2, f"no {table}.csv and no Parquet parts under {table}/ (not a result folder?)", str(path))
+
+
+def read_table(folder: str | Path, table: str, columns: Sequence[str] | None = None,
+               runs: Iterable[str] | None = None, dtype: dict[str, Any] | None = None) -> "pd.DataFrame":
+    """Read the ``table`` of a result folder (CSV or Parquet parts) as one DataFrame, reading only
+    ``columns`` (default all) and, if ``runs`` is given, only the rows of those run ids.
+
+    Parquet reads just the asked column chunks and skips row groups whose run id range holds none
+    of ``runs`` (the sweep writes each part sorted by run id). CSV reads just the asked columns
+    (``usecols``) and, for ``runs``, :data:`CSV_CHUNK_ROWS` rows at a time, keeping only the
+    matching ones, so memory stays bounded by the answer. A column that the table does not have is
+    an :class:`~workbench.errors.InputError` naming it and the file."""
     import pandas as pd
 
-    path = Path(path)
-    if path.is_dir():
-        path = path / "steps.csv"
-    df = pd.read_csv(path, dtype={c: "category" for c in CATEGORICAL})
+    from workbench.errors import InputError, Problem
+
+    kind, where = table_source(folder, table)
+    wanted = None if runs is None else sorted({str(r) for r in runs})
+    have = _table_columns(kind, where)
+    if columns is not None:
+        missing = [c for c in columns if c not in have]
+        if missing:
+            raise InputError(Problem(str(where), "columns", f"no column {', '.join(repr(c) for c in missing)} "
+                                     f"(it has {', '.join(have)})"))
+    cols = list(dict.fromkeys(columns)) if columns is not None else list(have)
+    read = cols if wanted is None or "run_id" in cols else ["run_id", *cols]
+    if kind == "parquet":
+        import pyarrow.dataset as ds
+
+        parts = parquet_parts(where)
+        if not parts:
+            return pd.DataFrame({c: pd.Series(dtype=object) for c in cols})
+        import pyarrow as pa
+
+        def scan(paths: list[str]) -> "pd.DataFrame":
+            data = ds.dataset(paths, format="parquet")
+            flt = None if wanted is None else ds.field("run_id").isin(pa.array(wanted, data.schema.field("run_id").type))
+            return data.to_table(columns=read, filter=flt).to_pandas()
+
+        try:
+            df = scan([str(p) for p in parts])
+        except (TypeError, ValueError):   # parts whose column types differ (pyarrow's ArrowInvalid is a ValueError)
+            df = pd.concat([scan([str(p)]) for p in parts], ignore_index=True)
+    else:
+        kw: dict[str, Any] = {"usecols": read, "dtype": {c: t for c, t in (dtype or {}).items() if c in read}}
+        if wanted is None:
+            df = pd.read_csv(where, **kw)
+        else:
+            keep = set(wanted)
+            found = [c[c["run_id"].astype(str).isin(keep)] for c in pd.read_csv(where, chunksize=CSV_CHUNK_ROWS, **kw)]
+            df = pd.concat(found, ignore_index=True) if found else pd.read_csv(where, nrows=0, **kw)
+        df = df[read]
+    if dtype:
+        for c, t in dtype.items():
+            if c in df.columns and t == "string":
+                df[c] = df[c].astype("string")
+    return df[cols].reset_index(drop=True)
+
+
+def _table_columns(kind: str, where: Path) -> list[str]:
+    if kind == "parquet":
+        import pyarrow.parquet as pq
+
+        parts = parquet_parts(where)
+        return list(pq.read_schema(parts[0]).names) if parts else []
+    import csv
+
+    with open(where, newline="", encoding="utf-8", errors="replace") as fh:
+        return next(csv.reader(fh), [])
+
+
+def load_steps(path: str | Path, columns: Sequence[str] | None = None,
+               runs: Iterable[str] | None = None) -> "pd.DataFrame":
+    """Load the steps of a result or sweep folder (``steps.csv`` or Parquet parts; a CSV file also
+    works) with categoricals for ids and names: only ``columns`` if given, only the run ids
+    ``runs`` if given (see :func:`read_table`)."""
+    df = read_table(path, "steps", columns, runs, {c: "category" for c in CATEGORICAL})
     return apply_dtypes(df)
 
 
-def load_runs(path: str | Path) -> "pd.DataFrame":
-    """Load a ``runs.csv`` (file or folder) with categoricals for ids and names."""
-    import pandas as pd
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "runs.csv"
-    df = pd.read_csv(path, dtype={c: "category" for c in CATEGORICAL} | {"error": "string"}, keep_default_na=True)
+def load_runs(path: str | Path, columns: Sequence[str] | None = None,
+              runs: Iterable[str] | None = None) -> "pd.DataFrame":
+    """Load the runs of a result or sweep folder (``runs.csv`` or Parquet parts; a CSV file also
+    works) with categoricals for ids and names; ``columns`` and ``runs`` as for :func:`load_steps`."""
+    df = read_table(path, "runs", columns, runs, {c: "category" for c in CATEGORICAL} | {"error": "string"})
     return apply_dtypes(df)
 
 
-def load(path: str | Path) -> tuple["pd.DataFrame", "pd.DataFrame"]:
-    """``(steps, runs)`` of a result folder."""
-    return load_steps(path), load_runs(path)
+def load(path: str | Path, *, columns: Sequence[str] | None = None, run_columns: Sequence[str] | None = None,
+         runs: Iterable[str] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """``(steps, runs)`` of a result or sweep folder: ``columns`` of the steps and ``run_columns``
+    of the runs (default all), only the run ids ``runs`` if given.
+
+    Examples
+    --------
+    ``steps, runs = load("runs/sweeps/monte_carlo", columns=["run_id", "t", "e2"], run_columns=["run_id", "iae"],
+    runs=["3f2a9c0d1e4b5a67"])`` reads three step columns and two run columns of one run.
+    """
+    wanted = None if runs is None else list(runs)
+    return load_steps(path, columns, wanted), load_runs(path, run_columns, wanted)
 
 
 def column_dictionary_markdown() -> str:

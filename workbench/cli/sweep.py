@@ -22,13 +22,17 @@ from workbench.cli.group import cli
 @click.option("--limit", type=int, default=None, help="Run at most this many of the remaining runs (a quick look).")
 @click.option("--controller", "-c", "controllers", multiple=True, metavar="NAME",
               help="Run these controllers instead of the spec's (repeatable).")
-@click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv",
-              help="Result files: tidy CSVs (default) or Parquet parts for large sweeps (needs pyarrow).")
+@click.option("--format", "fmt", type=click.Choice(["auto", "csv", "parquet"]), default="auto",
+              help="Result files: auto (default: CSV, Parquet above 1 000 000 step rows), tidy CSVs, or Parquet "
+                   "parts (needs pyarrow).")
+@click.option("--steps", default=None, metavar="all|none|'every N'",
+              help="Step rows recorded per run (runs.csv always has every run): all, none or 'every N'; "
+                   "default the spec's steps.")
 @click.option("--report/--no-report", default=True, help="Write the sweep report (figures and tables) afterwards.")
 @click.option("--report-only", is_flag=True, help="Only (re)write the report of the output folder, from its CSVs.")
 def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, retry_failed: bool,
           limit: int | None,
-          controllers: tuple[str, ...], fmt: str, report: bool, report_only: bool) -> None:
+          controllers: tuple[str, ...], fmt: str, steps: str | None, report: bool, report_only: bool) -> None:
     """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster.
 
     Exit status 0 when runs finished (failed runs are rows with their error, and a warning says
@@ -61,7 +65,7 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
         try:
             summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
                                 controllers=list(controllers) or None, fmt=fmt, progress=show, retry_failed=retry_failed,
-                                command=command)
+                                command=command, steps=steps)
         finally:
             if bar.live.is_started:
                 bar.stop()

@@ -30,8 +30,9 @@ from workbench.files import slug
 from workbench.sweep.plan import Task, plan
 from workbench.sweep.scheduler import connect
 from workbench.sweep.spec import read_spec
-from workbench.sweep.store import Store
-from workbench.sweep.worker import failed_row, run_chunk
+from workbench.sweep.steps import parse_steps
+from workbench.sweep.store import Store, choose_format
+from workbench.sweep.worker import failed_row, run_chunk, worker_version
 
 
 @dataclass
@@ -87,31 +88,35 @@ def _chunks(tasks: Iterable[Task], size: int) -> Iterator[list[Task]]:
         yield part
 
 
-def _local(pending: Iterable[Task], record: bool, size: int) -> Iterator[list[dict[str, Any]]]:
+def _local(pending: Iterable[Task], every: int, size: int) -> Iterator[list[dict[str, Any]]]:
     for chunk in _chunks(pending, size):
-        yield run_chunk(chunk, record)
+        yield run_chunk(chunk, every)
 
 
 #: A cluster without a single worker for this long [s] stops the run (the tasks would wait forever).
 NO_WORKERS_S = 60.0
 
 
-def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size: int) -> Iterator[list[dict[str, Any]]]:
+def _dask(client: Any, pending: Iterable[Task], every: int, workers: int, size: int) -> Iterator[list[dict[str, Any]]]:
     """Run chunks of ``pending`` on the cluster, keeping about two per worker queued (tasks are made
     as chunks are sent, never all at once). A chunk that cannot run (a worker died, the task did
     not reach it) is recorded against each of its tasks, marked as the cluster's failure. A
     cluster left without any worker for :data:`NO_WORKERS_S` raises
-    :class:`~workbench.errors.SimulationError` (what finished is kept) instead of waiting forever."""
+    :class:`~workbench.errors.SimulationError` (what finished is kept) instead of waiting forever.
+    A worker that dies while it holds a chunk (killed, out of memory) costs nothing: the scheduler
+    gives the chunk to another worker (up to ``distributed.scheduler.allowed-failures`` times).
+    Each chunk carries this process's workbench version; a worker with another one refuses it."""
     from distributed import wait
 
     parts = _chunks(pending, size)
     owner: dict[Any, list[Task]] = {}
+    version = worker_version()
 
     def send() -> bool:
         part = next(parts, None)
         if part is None:
             return False
-        owner[client.submit(run_chunk, part, record_steps=record, pure=False)] = part
+        owner[client.submit(run_chunk, part, every, version=version, pure=False)] = part
         return True
 
     for _ in range(max(2, 2 * workers)):
@@ -177,6 +182,23 @@ class _Execution:
                 raise InputError(Problem("argument --scheduler", "", f"the Dask scheduler at '{scheduler}' has no "
                                          f"workers; start some (dask worker {scheduler}) and run again"))
             self.mode = f"scheduler {scheduler}"
+            self._check_versions(scheduler)
+
+    def _check_versions(self, scheduler: str) -> None:
+        """Refuse a cluster whose workers run another workbench version than this process."""
+        try:
+            found = self.client.run(worker_version)
+        except Exception as exc:  # a worker without the workbench cannot even import the check
+            self.client.close()
+            raise InputError(Problem("argument --scheduler", "", f"the workers of '{scheduler}' could not report "
+                                     f"their workbench version ({type(exc).__name__}: {exc}); install workbench "
+                                     f"{worker_version()} on every worker (docs/cluster.md)")) from None
+        wrong = {addr: v for addr, v in found.items() if v != worker_version()}
+        if wrong:
+            self.client.close()
+            raise InputError([Problem("argument --scheduler", "", f"worker {addr} has workbench {v}, this process "
+                                      f"{worker_version()}; install the same version on every worker (docs/cluster.md)")
+                              for addr, v in sorted(wrong.items())])
 
     def start(self, tasks: int) -> None:
         """Start a local cluster unless a scheduler is used, one worker is asked for, or there is
@@ -185,10 +207,10 @@ class _Execution:
             self.cluster, self.client = local_cluster(self.workers, self.processes)
             self.mode = f"local cluster ({self.workers} {'processes' if self.processes else 'threads'})"
 
-    def run(self, pending: Iterable[Task], record: bool, tasks: int) -> Iterator[list[dict[str, Any]]]:
+    def run(self, pending: Iterable[Task], every: int, tasks: int) -> Iterator[list[dict[str, Any]]]:
         if self.client is None:
-            return _local(pending, record, chunk_size(tasks, 1))
-        return _dask(self.client, pending, record, self.workers, chunk_size(tasks, self.workers))
+            return _local(pending, every, chunk_size(tasks, 1))
+        return _dask(self.client, pending, every, self.workers, chunk_size(tasks, self.workers))
 
     def close(self) -> None:
         if self.client is not None:
@@ -199,40 +221,53 @@ class _Execution:
 
 def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, limit: int | None = None,
-              controllers: list[str] | None = None, fmt: str = "csv", processes: bool = True,
+              controllers: list[str] | None = None, fmt: str = "auto", processes: bool = True,
               progress: Callable[[Progress], None] | None = None, command: str = "",
-              connect_timeout: float = 5.0, retry_failed: bool = False) -> Summary:
-    """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module docstring."""
+              connect_timeout: float = 5.0, retry_failed: bool = False, steps: str | None = None) -> Summary:
+    """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module
+    docstring. ``steps`` (``"all"``, ``"none"``, ``"every N"``) overrides the spec's ``steps``;
+    ``fmt`` is ``"auto"`` (:func:`~workbench.sweep.store.choose_format`), ``"csv"`` or ``"parquet"``."""
     if limit is not None and limit < 0:
         raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))
+    if fmt not in ("auto", "csv", "parquet"):
+        raise InputError(Problem("argument --format", "", f"must be auto, csv or parquet, got {fmt!r}"))
+    try:
+        every = None if steps is None else parse_steps(steps)
+    except ValueError as exc:
+        raise InputError(Problem("argument --steps", "", str(exc))) from None
     spec = read_spec(spec_path)
     the_plan = plan(spec, controllers)
+    every = spec.spec.every if every is None else every
     out = Path(out) if out is not None else Path("runs") / "sweeps" / slug(spec.spec.name)
     if workers is not None and workers < 1:
         raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
-    store = Store(out, the_plan, fmt)
+    fmt, format_note = choose_format(fmt, the_plan, every, out)
+    store = Store(out, the_plan, fmt, every)
     store.guard(force)
     execution = _Execution(workers, scheduler, processes, connect_timeout)
     try:
         with FolderLock(out, command) as lock:
             store.guard(force)   # again, now that no one else can change the folder
             done = store.open(force, command, retry_failed)
-            notes = ([lock.note] if lock.note else []) + store.notes
+            notes = ([lock.note] if lock.note else []) + store.notes + ([format_note] if format_note else [])
             left = max(0, the_plan.count - len(done)) if limit is None else min(limit, max(0, the_plan.count - len(done)))
             execution.start(left)
             counter = _Pending(the_plan.iter_tasks(), done, limit)
             state = Progress(0, 0, left, 0, 0.0)
             t0 = time.perf_counter()
             first_error = ""
-            for outcomes in execution.run(counter, spec.spec.record_steps, left):
-                store.append(outcomes)
-                failed = sum(o["row"]["status"] != "ok" for o in outcomes)
-                first_error = first_error or next((str(o["row"]["error"]) for o in outcomes if o["row"]["status"] != "ok"), "")
-                total = counter.sent if counter.exhausted else max(left, counter.sent)
-                state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, total, counter.skipped,
-                                 time.perf_counter() - t0)
-                if progress:
-                    progress(state)
+            try:
+                for outcomes in execution.run(counter, every, left):
+                    store.append(outcomes)
+                    failed = sum(o["row"]["status"] != "ok" for o in outcomes)
+                    first_error = first_error or next((str(o["row"]["error"]) for o in outcomes if o["row"]["status"] != "ok"), "")
+                    total = counter.sent if counter.exhausted else max(left, counter.sent)
+                    state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, total, counter.skipped,
+                                     time.perf_counter() - t0)
+                    if progress:
+                        progress(state)
+            finally:   # what finished is kept, also on Ctrl-C or a lost cluster
+                store.flush()
             if counter.exhausted and state.total != counter.sent:   # the exact count, known once every task was made
                 state = Progress(state.ok, state.failed, counter.sent, counter.skipped, state.elapsed_s)
                 if progress:
@@ -269,12 +304,15 @@ class _Pending:
 
 
 def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str | None = None,
-              record_steps: bool = False, processes: bool = True, progress: Callable[[Progress], None] | None = None,
+              record_steps: bool | int = False, processes: bool = True, progress: Callable[[Progress], None] | None = None,
               connect_timeout: float = 5.0) -> dict[str, dict[str, Any]]:
     """Run ``tasks`` on the sweep's execution layer (local cluster, ``scheduler`` or in-process for
     ``workers=1``) without a spec or an output folder; returns run id → outcome
     (``{"row": ..., "steps": ...}``, failures recorded as for a sweep; a chunk the cluster could
-    not run has ``"cluster_failure": True``). Used by ``workbench grade``."""
+    not run has ``"cluster_failure": True``). ``record_steps``: False/0 no step columns, True/1
+    all, N every N-th step. The public entry point for callers that make their own tasks
+    (``workbench grade``, tuning); tasks travel in chunks (:func:`~workbench.sweep.worker.run_chunk`
+    takes any number), so a batched executor can take a whole chunk at once."""
     pending = list({t.run_id: t for t in tasks}.values())
     execution = _Execution(workers, scheduler, processes, connect_timeout)
     try:
@@ -282,7 +320,7 @@ def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str |
         done: dict[str, dict[str, Any]] = {}
         state = Progress(0, 0, len(pending), 0, 0.0)
         t0 = time.perf_counter()
-        for outcomes in execution.run(pending, record_steps, len(pending)):
+        for outcomes in execution.run(pending, int(record_steps), len(pending)):
             done.update({o["row"]["run_id"]: o for o in outcomes})
             failed = sum(o["row"]["status"] != "ok" for o in outcomes)
             state = Progress(state.ok + len(outcomes) - failed, state.failed + failed, state.total, 0,

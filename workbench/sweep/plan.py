@@ -61,6 +61,7 @@ class Plan:
     controllers: list[str]
     count: int
     expansion: Iterable[Task] = field(repr=False, default=())
+    base_steps: int = 0   # steps of a run of the base scenario with [set] applied (axes may change ts or duration)
     _tasks: list[Task] | None = field(default=None, repr=False)
 
     def iter_tasks(self) -> Iterator[Task]:
@@ -266,10 +267,21 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
         problems += _probe(app, fixed, names, source, "set", files, every=True) if not problems else []
     if problems:
         raise InputError(list(dict.fromkeys(problems)))
-    what = s.model_dump(mode="json", exclude={"name", "description", "notes", "report"})  # presentation is not in the key
+    # presentation, and which steps are recorded (sweep.json holds that), are not in the key
+    what = s.model_dump(mode="json", exclude={"name", "description", "notes", "report", "steps", "record_steps"})
     key = sha256_text(json.dumps({"spec": what, "controllers": names, "scenario": loaded.sha256,
                                   "files": sha256_text(json.dumps(app.files, sort_keys=True))}, sort_keys=True))
-    return Plan(spec, [a.column for a in s.axes], key, names, count_runs(spec, names)[0], _Expansion(app, loaded, names))
+    return Plan(spec, [a.column for a in s.axes], key, names, count_runs(spec, names)[0], _Expansion(app, loaded, names),
+                _fixed_steps(app, loaded))
+
+
+def _fixed_steps(app: _Applier, loaded: Any) -> int:
+    """Steps of a run of the base scenario with the spec's ``[set]`` values (axes may still change
+    the sampling time or duration)."""
+    try:
+        return Scenario.model_validate(app.apply(list(app.spec.spec.set.items()), None)[0]).n_steps
+    except InputError:   # the probes above accepted [set]; a combination refused here counts as the base
+        return int(loaded.scenario.n_steps)
 
 
 class _Expansion:

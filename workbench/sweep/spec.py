@@ -8,7 +8,7 @@ Layout::
     controllers = ["fuzzy", "mpc"]
     seed = 1                               # random axes and disturbance seeds derive from it
     samples = 1                            # random draws per grid cell (Monte Carlo size)
-    record_steps = true                    # also write steps.csv (one row per step per run)
+    steps = "all"                          # steps.csv rows: "all", "none" or "every N" (runs.csv always)
 
     [options.fuzzy]                        # base options of a controller (as --set would give)
     engine = "fast"
@@ -139,8 +139,18 @@ class SweepSpec(Definition):
     axes: list[Axis] = []
     samples: int = Field(1, ge=1, le=1_000_000)
     seed: int = Field(0, ge=0)
-    record_steps: bool = True
+    steps: str | None = Field(None, description='which steps go to steps.csv: "all" (default), "none" or "every N"')
+    record_steps: bool | None = Field(None, description="older form of steps: true = all, false = none")
     report: ReportSpec = ReportSpec()
+
+    @property
+    def every(self) -> int:
+        """The step selection as a number (0 none, 1 all, N every N-th; :mod:`workbench.sweep.steps`)."""
+        from workbench.sweep.steps import parse_steps
+
+        if self.steps is not None:
+            return parse_steps(self.steps)
+        return 0 if self.record_steps is False else 1
 
     @classmethod
     def checks(cls, parts: dict[str, Any], source: str, context: dict[str, Any]) -> list[Problem]:
@@ -161,7 +171,24 @@ class SweepSpec(Definition):
         for i, axis in enumerate(parts.get("axes") or []):
             if known(axis, "location"):
                 problems += axis_problems(i, axis, source)
-        return problems
+        return problems + steps_problems(parts, source)
+
+
+def steps_problems(parts: dict[str, Any], source: str) -> list[Problem]:
+    """``steps`` is a selection :func:`~workbench.sweep.steps.parse_steps` reads, and not given
+    together with the older ``record_steps``."""
+    from workbench.sweep.steps import parse_steps
+
+    steps, record = parts.get("steps"), parts.get("record_steps")
+    if steps is None:
+        return []
+    try:
+        parse_steps(steps)
+    except ValueError as exc:
+        return [Problem(source, "steps", str(exc))]
+    if record is not None:
+        return [Problem(source, "record_steps", "give steps or the older record_steps, not both (steps replaces it)")]
+    return []
 
 
 class LoadedSpec:

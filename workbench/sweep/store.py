@@ -32,14 +32,52 @@ from typing import Any, Iterable
 from workbench.errors import InputError, Problem
 from workbench.files import check_writable_dir, write_atomic, write_text_atomic
 from workbench.manifest import library_versions, platform_info
-from workbench.results import STEP_COLUMNS
+from workbench.results import STEP_COLUMNS, parquet_parts, read_table
 from workbench.sweep.checks import fixed_columns
 from workbench.sweep.plan import Plan
+from workbench.sweep.steps import describe, recorded
 
 MANIFEST = "sweep.json"
 OWNED = ("runs.csv", "steps.csv", MANIFEST, "runs", "steps")
 _RUN_ID = re.compile(r"[0-9a-f]{16}")
-_PART = re.compile(r"part-[0-9]+-[0-9]+\.parquet")
+
+#: ``--format auto`` (the default) writes Parquet when a sweep would record more step rows than
+#: this (runs × recorded steps per run of the base scenario): about 250 MB of ``steps.csv``, where
+#: CSV stops being quick to write and to read back (see docs/sweeps.md, "Result formats").
+PARQUET_ABOVE_STEP_ROWS = 1_000_000
+
+#: A Parquet part is written once this many step rows (or runs) are waiting, or
+#: :data:`PART_SECONDS` after the last part: memory stays bounded, and a kill loses at most the
+#: runs still waiting (they run again on resume).
+PART_STEP_ROWS = 100_000
+PART_RUNS = 5_000
+PART_SECONDS = 30.0
+
+#: Rows per Parquet row group; parts are sorted by run id, so a reader asking for some runs skips
+#: the row groups that cannot hold them.
+ROW_GROUP_ROWS = 10_000
+
+
+def choose_format(requested: str, plan: Plan, every: int, out: Path) -> tuple[str, str]:
+    """The format of a sweep's results and why: ``requested`` if csv or parquet; for ``auto``, the
+    format of results already in ``out`` (resume), else Parquet above
+    :data:`PARQUET_ABOVE_STEP_ROWS` step rows when pyarrow is installed, else CSV."""
+    if requested != "auto":
+        return requested, ""
+    if (out / MANIFEST).is_file():
+        try:
+            old = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            old = None   # Store.guard reports it, located
+        if isinstance(old, dict) and old.get("format") in ("csv", "parquet"):
+            return str(old["format"]), ""
+    rows = plan.count * recorded(plan.base_steps, every)
+    if rows <= PARQUET_ABOVE_STEP_ROWS:
+        return "csv", ""
+    if importlib.util.find_spec("pyarrow") is None:
+        return "csv", (f"note: {rows:,} step rows would be written as Parquet (above {PARQUET_ABOVE_STEP_ROWS:,}), "
+                       "but pyarrow is not installed: writing CSV")
+    return "parquet", f"note: {rows:,} step rows (above {PARQUET_ABOVE_STEP_ROWS:,}): writing Parquet parts (--format csv to keep CSV)"
 
 
 def run_columns(plan: Plan) -> list[str]:
@@ -65,18 +103,18 @@ def read_manifest(folder: Path) -> dict[str, Any]:
     return data
 
 
-def load_runs(folder: Path, fmt: str) -> Any:
-    """The runs of a sweep folder as one DataFrame (from ``runs.csv`` or the Parquet parts)."""
+def load_runs(folder: Path, fmt: str, columns: list[str] | None = None) -> Any:
+    """The runs of a sweep folder as one DataFrame (from ``runs.csv`` or the Parquet parts),
+    only ``columns`` if given."""
     import pandas as pd
 
-    if fmt == "parquet":
-        parts = _parts(folder / "runs")
-        return pd.concat([_read_part(p) for p in parts], ignore_index=True) if parts else pd.DataFrame()
-    return pd.read_csv(folder / "runs.csv", dtype={"error": "string", "run_id": str})
+    where = folder / "runs.csv" if fmt == "csv" else folder
+    if fmt == "parquet" and not parquet_parts(folder / "runs"):
+        return pd.DataFrame()
+    return read_table(where, "runs", columns, dtype={"error": "string", "run_id": str})
 
 
-def _parts(folder: Path) -> list[Path]:
-    return sorted(p for p in folder.glob("*.parquet") if _PART.fullmatch(p.name)) if folder.is_dir() else []
+_parts = parquet_parts
 
 
 def _read_part(path: Path, columns: list[str] | None = None) -> Any:
@@ -110,10 +148,11 @@ def _cut_partial_line(path: Path) -> bool:
             back = min(size, back * 4)
 
 
-def _expected_steps(row: dict[str, str]) -> int | None:
-    """Steps an ok run of this runs.csv row has (k = 0 … round(duration/ts)), None if unknown."""
+def _expected_steps(row: dict[str, str], every: int = 1) -> int | None:
+    """Step rows an ok run of this runs.csv row has recorded (k = 0, every, 2·every … ≤
+    round(duration/ts)), None if unknown."""
     try:
-        return int(round(float(row["duration"]) / float(row["ts"]))) + 1
+        return recorded(int(round(float(row["duration"]) / float(row["ts"]))) + 1, every)
     except (KeyError, ValueError, ZeroDivisionError, OverflowError):
         return None
 
@@ -121,22 +160,26 @@ def _expected_steps(row: dict[str, str]) -> int | None:
 class Store:
     """The output folder of one sweep (see the module docstring)."""
 
-    def __init__(self, out: str | Path, plan: Plan, fmt: str = "csv"):
+    def __init__(self, out: str | Path, plan: Plan, fmt: str = "csv", every: int | None = None):
         self.out, self.plan, self.fmt = Path(out), plan, fmt
+        self.every = plan.spec.spec.every if every is None else every   # steps recorded (workbench.sweep.steps)
         self.columns = run_columns(plan)
         self.steps_columns = list(STEP_COLUMNS)
         self.notes: list[str] = []
         self._parts = 0
         self._token = f"{time.time_ns()}"
+        self._waiting: list[Any] = []          # Parquet: (runs, steps) frames not yet in a part
+        self._waiting_rows = [0, 0]
+        self._last_part = time.monotonic()
 
     # ---- phase 1: read only ------------------------------------------------------------------
     def guard(self, force: bool) -> None:
         """Refuse (nothing written) a folder that is not writable, holds another spec's results,
         or whose files cannot be resumed, unless ``force`` (which replaces them)."""
         check_writable_dir(self.out)
-        if self.fmt == "parquet" and not any(importlib.util.find_spec(m) for m in ("pyarrow", "fastparquet")):
-            raise InputError(Problem("argument --format", "", "Parquet needs pyarrow or fastparquet, neither is "
-                                     "installed; use --format csv (the default) or install pyarrow"))
+        if self.fmt == "parquet" and importlib.util.find_spec("pyarrow") is None:
+            raise InputError(Problem("argument --format", "", "Parquet needs pyarrow, which is not installed; "
+                                     "use --format csv or install pyarrow"))
         present = [n for n in OWNED if (self.out / n).exists() or (self.out / n).is_symlink()]
         if not present or force:
             return
@@ -148,6 +191,10 @@ class Store:
             raise InputError(Problem("argument --out", "", f"'{self.out}' holds results of a different spec "
                                      f"({old.get('spec', '?')}, key {str(old.get('spec_key'))[:12]}, format "
                                      f"{old.get('format', 'csv')}); choose another folder or pass --force to replace them"))
+        if "steps" in old and old["steps"] != describe(self.every):
+            raise InputError(Problem("argument --steps", "", f"'{self.out}' holds runs recorded with steps = "
+                                     f"\"{old['steps']}\", not \"{describe(self.every)}\"; pass --steps "
+                                     f"\"{old['steps']}\" to resume, another --out, or --force to start again"))
         for name in OWNED:
             if (self.out / name).is_symlink():
                 raise InputError(Problem(str(self.out / name), "", "is a symbolic link, not a file this sweep wrote; "
@@ -186,7 +233,7 @@ class Store:
         write_text_atomic(self.out / MANIFEST, json.dumps({
             "spec": str(spec.path), "spec_sha256": spec.sha256, "spec_key": self.plan.key, "format": self.fmt,
             "name": spec.spec.name, "controllers": self.plan.controllers, "tasks": tasks,
-            "seed": spec.spec.seed, "command": command, "versions": library_versions(), "platform": platform_info(),
+            "seed": spec.spec.seed, "command": command, "steps": describe(self.every), "versions": library_versions(), "platform": platform_info(),
             "columns": self.columns, "description": spec.spec.description, "notes": spec.spec.notes,
             "axes": [{"column": a.column, "location": a.location, "random": a.random} for a in spec.spec.axes],
             "samples": spec.spec.samples, "report": spec.spec.report.model_dump(mode="json")},
@@ -199,7 +246,7 @@ class Store:
 
     def _open_csv(self, retry_failed: bool) -> set[str]:
         runs, steps = self.out / "runs.csv", self.out / "steps.csv"
-        record = self.plan.spec.spec.record_steps
+        record = self.every > 0
         if not runs.exists():
             self._write_header(runs, self.columns)
             if record:
@@ -252,7 +299,7 @@ class Store:
         width, expected = len(self.steps_columns), {}
         for rid, r in rows.items():
             if r["status"] == "ok":
-                expected[rid] = _expected_steps(r)
+                expected[rid] = _expected_steps(r, self.every)
         marks = {rid: bytearray(n) for rid, n in expected.items() if n is not None}
         counts = {"partial last line": int(partial), "duplicate step rows": 0, "malformed step rows": 0,
                   "step rows of runs without a runs.csv row": 0}
@@ -268,12 +315,13 @@ class Store:
                     counts["step rows of runs without a runs.csv row"] += 1
                 else:
                     mark, k = marks.get(row[0]), int(row[3])
-                    if mark is None or k >= len(mark):
+                    slot, off = divmod(k, self.every)
+                    if mark is None or off or slot >= len(mark):
                         counts["malformed step rows"] += 1
-                    elif mark[k]:
+                    elif mark[slot]:
                         counts["duplicate step rows"] += 1
                     else:
-                        mark[k], ok = 1, True
+                        mark[slot], ok = 1, True
                 keep.append(ok)
         incomplete = {rid for rid, mark in marks.items() if not all(mark)} | {rid for rid, n in expected.items() if n is None}
         if header != self.steps_columns:
@@ -343,17 +391,23 @@ class Store:
             p.unlink()
 
     def _write_part(self, folder: Path, df: Any) -> None:
+        """One Parquet part, sorted by run id (then step) in row groups of :data:`ROW_GROUP_ROWS`,
+        written to a temporary file and renamed."""
         folder.mkdir(exist_ok=True)
         self._parts += 1
         path = folder / f"part-{self._token}-{self._parts:06d}.parquet"
-        write_atomic(path, lambda fh: df.to_parquet(fh, index=False), mode="wb")
+        order = [c for c in ("run_id", "step") if c in df.columns]
+        df = df.sort_values(order, kind="stable", ignore_index=True) if order else df
+        write_atomic(path, lambda fh: df.to_parquet(fh, index=False, row_group_size=ROW_GROUP_ROWS), mode="wb")
 
     @staticmethod
     def _write_header(path: Path, columns: list[str]) -> None:
         write_text_atomic(path, ",".join(columns) + "\n")
 
     def append(self, outcomes: Iterable[dict[str, Any]]) -> None:
-        """Append finished runs (steps first, then their runs.csv rows)."""
+        """Append finished runs (steps first, then their runs.csv rows). CSV rows are appended at
+        once; Parquet rows wait until a part is due (:data:`PART_STEP_ROWS`, :data:`PART_RUNS`,
+        :data:`PART_SECONDS`) or :meth:`flush`."""
         import pandas as pd
 
         rows, steps = [], []
@@ -362,7 +416,7 @@ class Store:
             extra = {k: row.pop(k) for k in list(row) if k not in self.columns}
             row["params"] = json.dumps(extra, sort_keys=True, default=str)
             rows.append(row)
-            if o.get("steps") is not None and self.plan.spec.spec.record_steps:
+            if o.get("steps") is not None and self.every:
                 cols = o["steps"]
                 data = {"run_id": row["run_id"], "controller": row["controller"], "scenario": row["scenario"]}
                 steps.append(pd.DataFrame({c: data[c] if c in data else cols[c] for c in self.steps_columns}))
@@ -371,13 +425,30 @@ class Store:
         runs_df = pd.DataFrame(rows).reindex(columns=self.columns)
         steps_df = pd.concat(steps, ignore_index=True) if steps else None
         if self.fmt == "parquet":
-            for name, df in (("steps", steps_df), ("runs", runs_df)):
-                if df is not None:
-                    self._write_part(self.out / name, df)
+            self._waiting.append((runs_df, steps_df))
+            self._waiting_rows[0] += len(runs_df)
+            self._waiting_rows[1] += 0 if steps_df is None else len(steps_df)
+            if self._waiting_rows[0] >= PART_RUNS or self._waiting_rows[1] >= PART_STEP_ROWS or \
+                    time.monotonic() - self._last_part >= PART_SECONDS:
+                self.flush()
             return
         if steps_df is not None:
             self._append_csv(self.out / "steps.csv", steps_df)
         self._append_csv(self.out / "runs.csv", runs_df)
+
+    def flush(self) -> None:
+        """Write the Parquet rows still waiting as one steps part, then one runs part (a kill
+        between the two leaves step rows without runs rows, which resume removes)."""
+        import pandas as pd
+
+        if not self._waiting:
+            return
+        runs = pd.concat([r for r, _ in self._waiting], ignore_index=True)
+        steps = [st for _, st in self._waiting if st is not None]
+        if steps:
+            self._write_part(self.out / "steps", pd.concat(steps, ignore_index=True))
+        self._write_part(self.out / "runs", runs)
+        self._waiting, self._waiting_rows, self._last_part = [], [0, 0], time.monotonic()
 
     @staticmethod
     def _append_csv(path: Path, df: Any) -> None:

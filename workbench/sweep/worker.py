@@ -19,6 +19,7 @@ from workbench.scenario import LoadedScenario, Scenario
 from workbench.simulate import Result, simulate
 from workbench.sweep.files import RunFiles, check_read
 from workbench.sweep.plan import Task
+from workbench.sweep.steps import select
 from workbench.trajectory import Reference
 
 _CACHE: dict[str, Any] = {}
@@ -73,8 +74,9 @@ def failed_row(task: Task, error: str, wall: float = 0.0) -> dict[str, Any]:
     return _row(task, None, error, wall)
 
 
-def run_task(task: Task, record_steps: bool, files: RunFiles) -> dict[str, Any]:
-    """Simulate one task; ``{"row": runs.csv row, "steps": columns or None}``."""
+def run_task(task: Task, every: int, files: RunFiles) -> dict[str, Any]:
+    """Simulate one task; ``{"row": runs.csv row, "steps": the recorded step columns or None}``
+    (``every``: 0 none, 1 all, N every N-th step; :mod:`workbench.sweep.steps`)."""
     if task.error:
         return {"row": failed_row(task, task.error), "steps": None}
     t0 = time.perf_counter()
@@ -85,7 +87,7 @@ def run_task(task: Task, record_steps: bool, files: RunFiles) -> dict[str, Any]:
         return {"row": _row(task, None, f"{type(exc).__name__}: {exc}".replace("\n", " | "), time.perf_counter() - t0),
                 "steps": None}
     result.run_id = task.run_id
-    return {"row": _row(task, result, "", time.perf_counter() - t0), "steps": result.columns if record_steps else None}
+    return {"row": _row(task, result, "", time.perf_counter() - t0), "steps": select(result.columns, every)}
 
 
 def _batch_key(task: Task) -> str | None:
@@ -100,7 +102,7 @@ def _batch_key(task: Task) -> str | None:
     return sha256_text(json.dumps([task.controller, task.options, task.files, same], sort_keys=True, default=str))
 
 
-def run_batch(tasks: list[Task], record_steps: bool, files: RunFiles) -> list[dict[str, Any]]:
+def run_batch(tasks: list[Task], every: int, files: RunFiles) -> list[dict[str, Any]]:
     """Run tasks that differ only in their initial state together (batched simulation)."""
     from workbench.sweep.batch import simulate_batch
 
@@ -112,20 +114,44 @@ def run_batch(tasks: list[Task], record_steps: bool, files: RunFiles) -> list[di
     out = []
     for task, result in zip(tasks, results):
         result.run_id = task.run_id
-        out.append({"row": _row(task, result, "", wall), "steps": result.columns if record_steps else None})
+        out.append({"row": _row(task, result, "", wall), "steps": select(result.columns, every)})
     return out
 
 
-def run_chunk(tasks: list[Task], record_steps: bool, batch: bool = True) -> list[dict[str, Any]]:
-    """Run ``tasks`` (the unit of work sent to a Dask worker): runs that can be batched together
-    are (``batch``), the others one after the other. If a batch raises, its runs are repeated one
-    by one, so that each failure is recorded against its own run. The files the controllers read
-    live in a private folder of this call, removed when it returns (or raises)."""
+def run_chunk(tasks: list[Task], steps: int | bool, batch: bool = True, version: str | None = None) -> list[dict[str, Any]]:
+    """Run ``tasks`` (the unit of work sent to a Dask worker; any number of runs): runs that can
+    be batched together are (``batch``), the others one after the other. If a batch raises, its
+    runs are repeated one by one, so that each failure is recorded against its own run. ``steps``
+    selects the step rows returned (0/False none, 1/True all, N every N-th). ``version``: the
+    workbench version of the process that sent the chunk; a worker with another version raises
+    :class:`VersionMismatch` instead of running. The files the controllers read live in a private
+    folder of this call, removed when it returns (or raises)."""
+    check_version(version)
     with RunFiles() as files:
-        return _run_chunk(tasks, record_steps, batch, files)
+        return _run_chunk(tasks, int(steps), batch, files)
 
 
-def _run_chunk(tasks: list[Task], record_steps: bool, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
+class VersionMismatch(RuntimeError):
+    """A worker's workbench version differs from the client's (runs would not be comparable)."""
+
+
+def worker_version() -> str:
+    """The workbench version of this process (what a worker reports to the client)."""
+    from workbench._version import __version__
+
+    return __version__
+
+
+def check_version(expected: str | None) -> None:
+    """Raise :class:`VersionMismatch` unless ``expected`` is None or this process's version."""
+    if expected is not None and expected != worker_version():
+        import socket
+
+        raise VersionMismatch(f"worker on {socket.gethostname()} has workbench {worker_version()}, the sweep was "
+                              f"started with {expected}; install the same version on every worker (docs/cluster.md)")
+
+
+def _run_chunk(tasks: list[Task], record_steps: int, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
     groups: dict[str, list[Task]] = {}
     single: list[Task] = []
     for t in tasks:

@@ -1,0 +1,61 @@
+"""Which steps of each run a sweep records: ``all``, ``none`` or ``every N``.
+
+``runs.csv`` always gets one row per run, its metrics computed from every step of the run; the
+selection only decides what goes to ``steps.csv`` (or the Parquet step parts). ``every N`` keeps
+the steps k = 0, N, 2N, … (so a run of n steps keeps ``(n − 1) // N + 1`` of them, always its
+first). The selection is one whole number, ``every``: 0 = none, 1 = all, N = every N-th.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+_EVERY = re.compile(r"every\s+([0-9]+)")
+
+
+def parse_steps(text: Any) -> int:
+    """``"all"`` → 1, ``"none"`` → 0, ``"every N"`` → N (N >= 1); ValueError with a readable reason.
+
+    Examples
+    --------
+    >>> parse_steps("all"), parse_steps("none"), parse_steps("every 10"), parse_steps("every 1")
+    (1, 0, 10, 1)
+    """
+    if not isinstance(text, str):
+        raise ValueError(f'must be "all", "none" or "every N" (a text), got {text!r}')
+    word = text.strip().lower()
+    if word in ("all", "none"):
+        return 1 if word == "all" else 0
+    match = _EVERY.fullmatch(word)
+    if match is None:
+        raise ValueError(f'must be "all", "none" or "every N" with a whole number N >= 1, got {text!r}')
+    every = int(match.group(1))
+    if every < 1:
+        raise ValueError(f"every N needs N >= 1, got {every}")
+    return every
+
+
+def describe(every: int) -> str:
+    """The text form of ``every`` (inverse of :func:`parse_steps`)."""
+    return "none" if every == 0 else "all" if every == 1 else f"every {every}"
+
+
+def recorded(n_steps: int, every: int) -> int:
+    """How many of a run's ``n_steps`` steps are recorded.
+
+    >>> recorded(301, 1), recorded(301, 0), recorded(301, 10), recorded(301, 7), recorded(1, 5)
+    (301, 0, 31, 43, 1)
+    """
+    return 0 if every == 0 or n_steps <= 0 else (n_steps - 1) // every + 1
+
+
+def select(columns: dict[str, np.ndarray], every: int) -> dict[str, np.ndarray] | None:
+    """The recorded rows of a run's step columns (None for ``none``)."""
+    if every == 0:
+        return None
+    if every == 1:
+        return columns
+    return {name: values[::every] for name, values in columns.items()}
