@@ -150,6 +150,25 @@ def test_a_sweep_through_dask_scheduler_and_workers_equals_the_local_run(tmp_pat
     assert steps.groupby("run_id")["step"].count().tolist() == [31] * 6
 
 
+def test_a_client_of_ones_own_is_used_and_left_open(tmp_path, cluster):
+    """``run_sweep(scheduler=Client(...))``: how a TLS cluster (a Client made with a Security) is
+    used from Python; the sweep runs on it and the caller's client stays open."""
+    from distributed import Client
+
+    from workbench.errors import InputError
+    from workbench.sweep.engine import run_sweep
+
+    spec = tmp_path / "small.toml"
+    spec.write_text(SMALL, encoding="utf-8")
+    with Client(cluster.address, timeout=30) as client:
+        s = run_sweep(spec, tmp_path / "out", scheduler=client, fmt="csv")
+        assert (s.ok, s.failed, s.mode) == (6, 0, f"scheduler {cluster.address}")
+        assert client.status == "running" and len(client.scheduler_info()["workers"]) == 2
+    with pytest.raises(InputError, match="argument scheduler: must be an address"):
+        run_sweep(spec, tmp_path / "other", scheduler=object())
+    assert not (tmp_path / "other").exists()
+
+
 def test_grade_through_the_same_cluster_equals_grade_in_process(tmp_path, cluster):
     args = ["grade", "tests/data/grade", "exercises/range_lag/teacher/solution.toml", "exercises/range_lag/starter.toml"]
     remote = _cli(*args, "--out", str(tmp_path / "remote"), "--scheduler", cluster.address)

@@ -167,18 +167,28 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
 class _Execution:
     """Where tasks run: an existing scheduler, a local cluster, or this process."""
 
-    def __init__(self, workers: int | None, scheduler: str | None, processes: bool, connect_timeout: float):
+    def __init__(self, workers: int | None, scheduler: Any, processes: bool, connect_timeout: float):
         if workers is not None and workers < 1:
             raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
         self.workers, self.processes = workers or (os.cpu_count() or 1), processes
         self.client: Any = None
         self.cluster: Any = None
+        self.owned = True   # a client passed in by the caller stays open
         self.mode = "in-process"
-        if scheduler:
+        if scheduler is not None and not isinstance(scheduler, str):
+            from distributed import Client
+
+            if not isinstance(scheduler, Client):
+                raise InputError(Problem("argument scheduler", "", "must be an address such as tcp://host:8786 or a "
+                                         f"distributed.Client, got {type(scheduler).__name__}"))
+            self.client, self.owned = scheduler, False
+            scheduler = str(scheduler.scheduler_info().get("address", "a client"))
+        elif scheduler:
             self.client = connect(scheduler, connect_timeout)
+        if self.client is not None:
             self.workers = len(self.client.scheduler_info().get("workers", {}))
             if not self.workers:
-                self.client.close()
+                self.close()
                 raise InputError(Problem("argument --scheduler", "", f"the Dask scheduler at '{scheduler}' has no "
                                          f"workers; start some (dask worker {scheduler}) and run again"))
             self.mode = f"scheduler {scheduler}"
@@ -189,13 +199,13 @@ class _Execution:
         try:
             found = self.client.run(worker_version)
         except Exception as exc:  # a worker without the workbench cannot even import the check
-            self.client.close()
+            self.close()
             raise InputError(Problem("argument --scheduler", "", f"the workers of '{scheduler}' could not report "
                                      f"their workbench version ({type(exc).__name__}: {exc}); install workbench "
                                      f"{worker_version()} on every worker (docs/cluster.md)")) from None
         wrong = {addr: v for addr, v in found.items() if v != worker_version()}
         if wrong:
-            self.client.close()
+            self.close()
             raise InputError([Problem("argument --scheduler", "", f"worker {addr} has workbench {v}, this process "
                                       f"{worker_version()}; install the same version on every worker (docs/cluster.md)")
                               for addr, v in sorted(wrong.items())])
@@ -213,19 +223,21 @@ class _Execution:
         return _dask(self.client, pending, every, self.workers, chunk_size(tasks, self.workers))
 
     def close(self) -> None:
-        if self.client is not None:
+        if self.client is not None and self.owned:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
 
 
 def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: int | None = None,
-              scheduler: str | None = None, force: bool = False, limit: int | None = None,
+              scheduler: Any = None, force: bool = False, limit: int | None = None,
               controllers: list[str] | None = None, fmt: str = "auto", processes: bool = True,
               progress: Callable[[Progress], None] | None = None, command: str = "",
               connect_timeout: float = 5.0, retry_failed: bool = False, steps: str | None = None) -> Summary:
     """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module
-    docstring. ``steps`` (``"all"``, ``"none"``, ``"every N"``) overrides the spec's ``steps``;
+    docstring. ``scheduler``: an address (``tcp://host:8786``) or a ``distributed.Client`` of
+    your own (for example one made with a TLS ``Security``; it is left open). ``steps``
+    (``"all"``, ``"none"``, ``"every N"``) overrides the spec's ``steps``;
     ``fmt`` is ``"auto"`` (:func:`~workbench.sweep.store.choose_format`), ``"csv"`` or ``"parquet"``."""
     if limit is not None and limit < 0:
         raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))
@@ -303,7 +315,7 @@ class _Pending:
             yield task
 
 
-def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str | None = None,
+def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: Any = None,
               record_steps: bool | int = False, processes: bool = True, progress: Callable[[Progress], None] | None = None,
               connect_timeout: float = 5.0) -> dict[str, dict[str, Any]]:
     """Run ``tasks`` on the sweep's execution layer (local cluster, ``scheduler`` or in-process for

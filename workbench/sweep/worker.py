@@ -151,7 +151,7 @@ def check_version(expected: str | None) -> None:
                               f"started with {expected}; install the same version on every worker (docs/cluster.md)")
 
 
-def _run_chunk(tasks: list[Task], record_steps: int, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
+def _run_chunk(tasks: list[Task], every: int, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
     groups: dict[str, list[Task]] = {}
     single: list[Task] = []
     for t in tasks:
@@ -163,11 +163,11 @@ def _run_chunk(tasks: list[Task], record_steps: int, batch: bool, files: RunFile
             single += group
             continue
         try:
-            outcomes = run_batch(group, record_steps, files)
+            outcomes = run_batch(group, every, files)
         except Exception:  # not swallowed: every run of the batch is repeated alone and records its own error
-            outcomes = [run_task(t, record_steps, files) for t in group]
+            outcomes = [run_task(t, every, files) for t in group]
         done.update({o["row"]["run_id"]: o for o in outcomes})
     for t in single:
-        done[t.run_id] = run_task(t, record_steps, files)
+        done[t.run_id] = run_task(t, every, files)
     return [done[t.run_id] for t in tasks]
 
