@@ -210,3 +210,18 @@ def test_parse_steps_reads_the_three_forms():
     for bad in ("", "every", "every x", "1", None, 3):
         with pytest.raises(ValueError):
             parse_steps(bad)
+
+
+def test_the_cli_takes_steps_and_refuses_a_bad_one_in_one_line(tmp_path):
+    from tests.conftest import run_cli
+
+    spec = _spec(tmp_path)
+    bad = run_cli("sweep", str(spec), "--out", str(tmp_path / "bad"), "--steps", "every 0", "--workers", "1")
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert [line for line in bad.stderr.splitlines() if line.startswith("error: ")] == \
+        ["error: argument --steps: every N needs N >= 1, got 0"], bad.stderr
+    assert not (tmp_path / "bad").exists()
+    ok = run_cli("sweep", str(spec), "--out", str(tmp_path / "ok"), "--steps", "every 15", "--workers", "1", "--no-report")
+    assert ok.returncode == 0, ok.stderr
+    steps = pd.read_csv(tmp_path / "ok" / "steps.csv")
+    assert sorted(set(steps["step"])) == [0, 15, 30]
