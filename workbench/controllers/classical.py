@@ -47,6 +47,7 @@ class Kanayama:
 
     name = "kanayama"
     stateless = True
+    batch_kernel = "workbench.batch.kanayama:KanayamaKernel"   # B runs at once (workbench.batch)
     diagnostic_names: tuple[str, ...] = ()
 
     def __init__(self, gains: KanayamaGains):
@@ -73,6 +74,7 @@ class Samson:
 
     name = "samson"
     stateless = True
+    batch_kernel = "workbench.batch.samson:SamsonKernel"   # B runs at once (workbench.batch)
     diagnostic_names: tuple[str, ...] = ("gain",)
 
     def __init__(self, gains: SamsonGains):

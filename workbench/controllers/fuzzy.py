@@ -60,6 +60,7 @@ class FuzzyController:
     """Mamdani fuzzy tracking law; see the module docstring."""
 
     name = "fuzzy"
+    batch_kernel = "workbench.batch.fuzzy:FuzzyKernel"   # B runs at once (workbench.batch; fast and exact engines)
 
     def __init__(self, rb: Any, engine: Any, policy: str, path: Path, firing: bool = False, binding: Any = None):
         self.rulebase, self.engine, self.policy, self.firing = rb, engine, policy, firing
@@ -79,6 +80,16 @@ class FuzzyController:
             self.params[f"table_error_bound_{out}"] = bound
         self._rule_no = {rb.label(i): i + 1 for i in range(len(rb.rules))}
         self.reset()
+
+    @property
+    def signals(self) -> tuple[tuple[str, str, float, float], ...]:
+        """Per input: (input name, the controller signal it reads, universe low, high)."""
+        return tuple(self._inputs)
+
+    @property
+    def commands(self) -> tuple[tuple[str, str, str, float | None], ...]:
+        """Per output: (output name, the command it drives, mode, default)."""
+        return tuple(self._outputs)
 
     @property
     def memory_names(self) -> tuple[str, ...]:

@@ -43,6 +43,7 @@ class LQR:
 
     name = "lqr"
     stateless = True
+    batch_kernel = "workbench.batch.lqr:LQRKernel"   # B runs at once (workbench.batch)
     diagnostic_names: tuple[str, ...] = ("u1", "u2", "gain_held")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, hashes: dict[str, str] | None = None):

@@ -39,6 +39,7 @@ class MPC:
 
     name = "mpc"
     stateless = True
+    batch_kernel = "workbench.batch.mpc:MPCKernel"   # B runs at once (workbench.batch); not inherited by ConstrainedMPC
     diagnostic_names: tuple[str, ...] = ("u1", "u2")
 
     def __init__(self, settings: MPCSettings, reference: Reference, ts: float, hashes: dict[str, str] | None = None):
