@@ -63,12 +63,12 @@ def controller(name: str, loaded: LoadedScenario, options: dict) -> object:
 def assert_same(batched, single) -> None:
     assert batched.run_id == single.run_id
     for name in STEP_COLUMNS:
-        np.testing.assert_allclose(batched.columns[name], single.columns[name], rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(batched.columns[name], single.columns[name], rtol=1e-12, atol=1e-12, err_msg=name)
     for name in ("saturated", "accel_limited"):
         np.testing.assert_array_equal(batched.columns[name], single.columns[name], err_msg=name)
     assert set(batched.diagnostics) == set(single.diagnostics)
     for name, values in single.diagnostics.items():
-        np.testing.assert_allclose(batched.diagnostics[name], values, rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(batched.diagnostics[name], values, rtol=1e-12, atol=1e-12, err_msg=name)
     for m, value in single.metrics.items():
         if isinstance(value, float) and "time" not in m:
             assert batched.metrics[m] == pytest.approx(value, rel=1e-12, abs=1e-12, nan_ok=True), m

@@ -11,6 +11,7 @@ engines and ``firing_diagnostics`` are not batched: those runs take the one-run 
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -21,6 +22,13 @@ from workbench.batch.plant import errors
 from workbench.errors import SimulationError
 from workbench.fuzzy.exact import ExactEngine
 from workbench.fuzzy.fast import FastEngine
+
+
+def _libm(f: Any, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``f`` (``math.atan2``, ``math.hypot``) elementwise: NumPy's ``arctan2`` and ``hypot`` can
+    differ from libm's in the last bit, and the one-run law uses libm (a rule base can be a steep
+    function of its inputs, and a wrong last bit would then grow)."""
+    return np.array([f(p, q) for p, q in zip(a.tolist(), b.tolist())], dtype=float).reshape(a.shape)
 
 
 def _evaluator(engine: Any) -> Any:
@@ -58,7 +66,7 @@ class FuzzyKernel:
              theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Commands (v [m/s], ω [rad/s]) of every run, and the diagnostics."""
         e1, e2, e3 = errors(r.x, r.y, r.theta, x, y, theta)
-        signal = {"range_error": np.hypot(e1, e2), "heading_error": np.arctan2(e2, e1), "e1": e1, "e2": e2,
+        signal = {"range_error": _libm(math.hypot, e1, e2), "heading_error": _libm(math.atan2, e2, e1), "e1": e1, "e2": e2,
                   "e3": e3, "v_ref": r.v, "omega_ref": r.omega}
         v, w = r.v * np.cos(e3), r.omega.copy()
         missing, clipped = np.zeros(self.b), np.zeros(self.b)

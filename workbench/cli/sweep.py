@@ -24,11 +24,13 @@ from workbench.cli.group import cli
               help="Run these controllers instead of the spec's (repeatable).")
 @click.option("--format", "fmt", type=click.Choice(["csv", "parquet"]), default="csv",
               help="Result files: tidy CSVs (default) or Parquet parts for large sweeps (needs pyarrow).")
+@click.option("--batch/--no-batch", default=True,
+              help="Step runs of batchable controllers together (default; runs.csv column path); --no-batch: one loop per run.")
 @click.option("--report/--no-report", default=True, help="Write the sweep report (figures and tables) afterwards.")
 @click.option("--report-only", is_flag=True, help="Only (re)write the report of the output folder, from its CSVs.")
 def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, retry_failed: bool,
           limit: int | None,
-          controllers: tuple[str, ...], fmt: str, report: bool, report_only: bool) -> None:
+          controllers: tuple[str, ...], fmt: str, batch: bool, report: bool, report_only: bool) -> None:
     """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster.
 
     Exit status 0 when runs finished (failed runs are rows with their error, and a warning says
@@ -61,7 +63,7 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
         try:
             summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
                                 controllers=list(controllers) or None, fmt=fmt, progress=show, retry_failed=retry_failed,
-                                command=command)
+                                command=command, batch=batch)
         finally:
             if bar.live.is_started:
                 bar.stop()

@@ -24,7 +24,7 @@ SCENARIO_COLUMNS = ("scenario_file", "scenario_sha256", "trajectory", "direction
 
 def fixed_columns(axis_columns: list[str]) -> list[str]:
     """The runs.csv columns of a sweep with these axis columns, before ``params`` and the versions."""
-    return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *axis_columns, *METRIC_COLUMNS,
+    return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", "path", *axis_columns, *METRIC_COLUMNS,
                                *SCENARIO_COLUMNS, *Disturbance().meta()]))
 
 

@@ -31,6 +31,7 @@ from workbench.sweep.plan import Task, plan
 from workbench.sweep.scheduler import connect
 from workbench.sweep.spec import read_spec
 from workbench.sweep.store import Store
+from workbench.batch.sizing import FIRST, chunk_limit
 from workbench.sweep.worker import failed_row, run_chunk
 
 
@@ -87,16 +88,17 @@ def _chunks(tasks: Iterable[Task], size: int) -> Iterator[list[Task]]:
         yield part
 
 
-def _local(pending: Iterable[Task], record: bool, size: int) -> Iterator[list[dict[str, Any]]]:
+def _local(pending: Iterable[Task], record: bool, size: int, batch: bool = True) -> Iterator[list[dict[str, Any]]]:
     for chunk in _chunks(pending, size):
-        yield run_chunk(chunk, record)
+        yield run_chunk(chunk, record, batch)
 
 
 #: A cluster without a single worker for this long [s] stops the run (the tasks would wait forever).
 NO_WORKERS_S = 60.0
 
 
-def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size: int) -> Iterator[list[dict[str, Any]]]:
+def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size: int,
+          batch: bool = True) -> Iterator[list[dict[str, Any]]]:
     """Run chunks of ``pending`` on the cluster, keeping about two per worker queued (tasks are made
     as chunks are sent, never all at once). A chunk that cannot run (a worker died, the task did
     not reach it) is recorded against each of its tasks, marked as the cluster's failure. A
@@ -111,7 +113,7 @@ def _dask(client: Any, pending: Iterable[Task], record: bool, workers: int, size
         part = next(parts, None)
         if part is None:
             return False
-        owner[client.submit(run_chunk, part, record_steps=record, pure=False)] = part
+        owner[client.submit(run_chunk, part, record_steps=record, batch=batch, pure=False)] = part
         return True
 
     for _ in range(max(2, 2 * workers)):
@@ -162,7 +164,9 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
 class _Execution:
     """Where tasks run: an existing scheduler, a local cluster, or this process."""
 
-    def __init__(self, workers: int | None, scheduler: str | None, processes: bool, connect_timeout: float):
+    def __init__(self, workers: int | None, scheduler: str | None, processes: bool, connect_timeout: float,
+                 batch: bool = True):
+        self.batch = batch   # lockstep batches (workbench.batch) in each chunk, chunks sized for them
         if workers is not None and workers < 1:
             raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
         self.workers, self.processes = workers or (os.cpu_count() or 1), processes
@@ -186,9 +190,13 @@ class _Execution:
             self.mode = f"local cluster ({self.workers} {'processes' if self.processes else 'threads'})"
 
     def run(self, pending: Iterable[Task], record: bool, tasks: int) -> Iterator[list[dict[str, Any]]]:
+        workers = 1 if self.client is None else self.workers
+        size = chunk_size(tasks, workers, chunk_limit() if self.batch else 25)
+        if self.batch:   # a batch needs runs to share it: at least batch.sizing.FIRST per chunk
+            size = max(size, min(tasks, FIRST))
         if self.client is None:
-            return _local(pending, record, chunk_size(tasks, 1))
-        return _dask(self.client, pending, record, self.workers, chunk_size(tasks, self.workers))
+            return _local(pending, record, size, self.batch)
+        return _dask(self.client, pending, record, self.workers, size, self.batch)
 
     def close(self) -> None:
         if self.client is not None:
@@ -201,7 +209,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
               scheduler: str | None = None, force: bool = False, limit: int | None = None,
               controllers: list[str] | None = None, fmt: str = "csv", processes: bool = True,
               progress: Callable[[Progress], None] | None = None, command: str = "",
-              connect_timeout: float = 5.0, retry_failed: bool = False) -> Summary:
+              connect_timeout: float = 5.0, retry_failed: bool = False, batch: bool = True) -> Summary:
     """Run the sweep of ``spec_path`` into ``out`` (default ``runs/sweeps/<name>``); see the module docstring."""
     if limit is not None and limit < 0:
         raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))
@@ -212,7 +220,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
         raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
     store = Store(out, the_plan, fmt)
     store.guard(force)
-    execution = _Execution(workers, scheduler, processes, connect_timeout)
+    execution = _Execution(workers, scheduler, processes, connect_timeout, batch)
     try:
         with FolderLock(out, command) as lock:
             store.guard(force)   # again, now that no one else can change the folder
@@ -270,13 +278,13 @@ class _Pending:
 
 def run_tasks(tasks: list[Task], *, workers: int | None = None, scheduler: str | None = None,
               record_steps: bool = False, processes: bool = True, progress: Callable[[Progress], None] | None = None,
-              connect_timeout: float = 5.0) -> dict[str, dict[str, Any]]:
+              connect_timeout: float = 5.0, batch: bool = True) -> dict[str, dict[str, Any]]:
     """Run ``tasks`` on the sweep's execution layer (local cluster, ``scheduler`` or in-process for
     ``workers=1``) without a spec or an output folder; returns run id → outcome
     (``{"row": ..., "steps": ...}``, failures recorded as for a sweep; a chunk the cluster could
     not run has ``"cluster_failure": True``). Used by ``workbench grade``."""
     pending = list({t.run_id: t for t in tasks}.values())
-    execution = _Execution(workers, scheduler, processes, connect_timeout)
+    execution = _Execution(workers, scheduler, processes, connect_timeout, batch)
     try:
         execution.start(len(pending))
         done: dict[str, dict[str, Any]] = {}

@@ -16,7 +16,7 @@ from workbench.controllers import Controller, ControllerContext, factory
 from workbench.files import sha256_text
 from workbench.manifest import library_versions
 from workbench.scenario import LoadedScenario, Scenario
-from workbench.simulate import Result, simulate
+from workbench.simulate import Result
 from workbench.sweep.files import RunFiles, check_read
 from workbench.sweep.plan import Task
 from workbench.trajectory import Reference
@@ -55,10 +55,10 @@ def build(task: Task, files: RunFiles) -> tuple[LoadedScenario, Controller, Refe
     return loaded, controller, ref
 
 
-def _row(task: Task, result: Result | None, error: str, wall: float) -> dict[str, Any]:
+def _row(task: Task, result: Result | None, error: str, wall: float, path: str = "") -> dict[str, Any]:
     row: dict[str, Any] = {"run_id": task.run_id, "controller": task.controller, "scenario": task.scenario.get("name", ""),
                            "status": "ok" if result is not None else "failed", "error": error,
-                           "point": task.point, "sample": task.sample, "wall_time_s": wall}
+                           "point": task.point, "sample": task.sample, "wall_time_s": wall, "path": path}
     row.update(task.values)
     if result is not None:
         row.update(result.metrics)
@@ -73,75 +73,49 @@ def failed_row(task: Task, error: str, wall: float = 0.0) -> dict[str, Any]:
     return _row(task, None, error, wall)
 
 
+def _error(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}".replace("\n", " | ")
+
+
 def run_task(task: Task, record_steps: bool, files: RunFiles) -> dict[str, Any]:
-    """Simulate one task; ``{"row": runs.csv row, "steps": columns or None}``."""
-    if task.error:
-        return {"row": failed_row(task, task.error), "steps": None}
-    t0 = time.perf_counter()
-    try:
-        loaded, controller, ref = build(task, files)
-        result = simulate(loaded, controller, ref)
-    except Exception as exc:  # recorded in runs.csv with its type; the sweep goes on
-        return {"row": _row(task, None, f"{type(exc).__name__}: {exc}".replace("\n", " | "), time.perf_counter() - t0),
-                "steps": None}
-    result.run_id = task.run_id
-    return {"row": _row(task, result, "", time.perf_counter() - t0), "steps": result.columns if record_steps else None}
-
-
-def _batch_key(task: Task) -> str | None:
-    """Tasks with equal keys can be stepped together (:mod:`workbench.sweep.batch`); None: cannot."""
-    from workbench.sweep.batch import BATCH_LAWS
-
-    dist = task.scenario.get("disturbance")
-    if task.error or task.controller not in BATCH_LAWS or task.scenario["simulation"]["integrator"] != "arc" or \
-            (dist is not None and Scenario.model_validate(task.scenario).disturbance.is_active()):  # type: ignore[union-attr]
-        return None
-    same = {k: v for k, v in task.scenario.items() if k not in ("initial", "name", "description", "notes")}
-    return sha256_text(json.dumps([task.controller, task.options, task.files, same], sort_keys=True, default=str))
-
-
-def run_batch(tasks: list[Task], record_steps: bool, files: RunFiles) -> list[dict[str, Any]]:
-    """Run tasks that differ only in their initial state together (batched simulation)."""
-    from workbench.sweep.batch import simulate_batch
-
-    t0 = time.perf_counter()
-    loaded, controller, ref = build(tasks[0], files)
-    runs = [LoadedScenario(Scenario.model_validate(t.scenario), t.scenario_path, t.scenario_sha256) for t in tasks]  # type: ignore[arg-type]
-    results = simulate_batch(runs, controller, ref)
-    wall = (time.perf_counter() - t0) / len(tasks)
-    out = []
-    for task, result in zip(tasks, results):
-        result.run_id = task.run_id
-        out.append({"row": _row(task, result, "", wall), "steps": result.columns if record_steps else None})
-    return out
+    """Simulate one task through the one-run loop; ``{"row": runs.csv row, "steps": columns or None}``."""
+    return _run_chunk([task], record_steps, False, files)[0]
 
 
 def run_chunk(tasks: list[Task], record_steps: bool, batch: bool = True) -> list[dict[str, Any]]:
-    """Run ``tasks`` (the unit of work sent to a Dask worker): runs that can be batched together
-    are (``batch``), the others one after the other. If a batch raises, its runs are repeated one
-    by one, so that each failure is recorded against its own run. The files the controllers read
-    live in a private folder of this call, removed when it returns (or raises)."""
+    """Run ``tasks`` (the unit of work sent to a Dask worker), one outcome per task in order: runs
+    that can be batched are stepped together (``batch``; :func:`workbench.batch.simulate_many`),
+    the others go one after the other; ``runs.csv`` column ``path`` says which (``batch`` /
+    ``loop``; empty for a run that failed before it started). A run that fails is recorded
+    with its own error. The files the controllers read live in a private folder of this call,
+    removed when it returns (or raises)."""
     with RunFiles() as files:
         return _run_chunk(tasks, record_steps, batch, files)
 
 
 def _run_chunk(tasks: list[Task], record_steps: bool, batch: bool, files: RunFiles) -> list[dict[str, Any]]:
-    groups: dict[str, list[Task]] = {}
-    single: list[Task] = []
-    for t in tasks:
-        key = _batch_key(t) if batch else None
-        (groups.setdefault(key, []) if key is not None else single).append(t)
-    done: dict[str, dict[str, Any]] = {}
-    for group in groups.values():
-        if len(group) < 2:
-            single += group
-            continue
-        try:
-            outcomes = run_batch(group, record_steps, files)
-        except Exception:  # not swallowed: every run of the batch is repeated alone and records its own error
-            outcomes = [run_task(t, record_steps, files) for t in group]
-        done.update({o["row"]["run_id"]: o for o in outcomes})
-    for t in single:
-        done[t.run_id] = run_task(t, record_steps, files)
-    return [done[t.run_id] for t in tasks]
+    from workbench.batch import simulate_many
 
+    out: dict[int, dict[str, Any]] = {}
+    runs, where = [], []
+    for i, task in enumerate(tasks):
+        if task.error:
+            out[i] = {"row": failed_row(task, task.error), "steps": None}
+            continue
+        t0 = time.perf_counter()
+        try:
+            runs.append(build(task, files))
+            where.append(i)
+        except Exception as exc:  # recorded in runs.csv with its type; the sweep goes on
+            out[i] = {"row": _row(task, None, _error(exc), time.perf_counter() - t0), "steps": None}
+    t0 = time.perf_counter()
+    outcomes = simulate_many(runs, batch)
+    wall = (time.perf_counter() - t0) / max(1, len(runs))   # a batch's runs share its time
+    for i, (result, path) in zip(where, outcomes):
+        task = tasks[i]
+        if isinstance(result, Exception):
+            out[i] = {"row": _row(task, None, _error(result), wall, path), "steps": None}
+            continue
+        result.run_id = task.run_id
+        out[i] = {"row": _row(task, result, "", wall, path), "steps": result.columns if record_steps else None}
+    return [out[i] for i in range(len(tasks))]

@@ -1,0 +1,69 @@
+"""Sweeps and grading run through the batch by default: a chunk gives the same rows batched or
+not, runs.csv says which path each run took, and a run that cannot be batched or fails is
+recorded on its own (independent truth: the same tasks through the one-run loop)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+from workbench.batch.sizing import FIRST, GAIN, Sizer, memory_limit, run_bytes
+
+
+def _tasks(tmp_path, controllers, samples=6):
+    from workbench.sweep.plan import plan
+    from workbench.sweep.spec import read_spec
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = {controllers!r}\n'
+                    f'samples = {samples}\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\n'
+                    'low = 0.0\nhigh = 1.5\n'.replace("'", '"'))
+    return plan(read_spec(spec)).tasks
+
+
+def test_a_chunk_gives_the_same_rows_batched_or_not_and_says_which_path(tmp_path):
+    from workbench.sweep.worker import run_chunk
+
+    tasks = _tasks(tmp_path, ["kanayama", "fuzzy", "mpc", "mpc_qp"], samples=4)
+    a, b = run_chunk(tasks, True, batch=True), run_chunk(tasks, True, batch=False)
+    assert [o["row"]["run_id"] for o in a] == [t.run_id for t in tasks] == [o["row"]["run_id"] for o in b]
+    for x, y, t in zip(a, b, tasks):
+        assert x["row"]["path"] == ("loop" if t.controller == "mpc_qp" else "batch")
+        assert y["row"]["path"] == "loop"
+        # mpc_qp is not compared: OSQP keeps its own warm start from the previous run of the same
+        # controller (reset() does not clear it), so its result depends on the order runs take
+        if t.controller != "mpc_qp":
+            assert x["row"]["status"] == "ok"
+            assert x["row"]["total_error"] == pytest.approx(y["row"]["total_error"], rel=1e-12)
+            np.testing.assert_allclose(x["steps"]["x"], y["steps"]["x"], rtol=1e-12, atol=1e-12)
+
+
+def test_runs_csv_has_the_path_column_and_no_batch_forces_the_loop(tmp_path):
+    import pandas as pd
+
+    from workbench.sweep.engine import run_sweep
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama", "samson"]\n'
+                    'samples = 3\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
+    run_sweep(spec, tmp_path / "a", workers=1)
+    run_sweep(spec, tmp_path / "b", workers=1, batch=False)
+    a, b = pd.read_csv(tmp_path / "a" / "runs.csv"), pd.read_csv(tmp_path / "b" / "runs.csv")
+    assert set(a["path"]) == {"batch"} and set(b["path"]) == {"loop"}
+    np.testing.assert_allclose(a.sort_values("run_id")["total_error"], b.sort_values("run_id")["total_error"], rtol=1e-12)
+
+
+def test_batch_sizes_come_from_memory_and_measured_throughput():
+    assert run_bytes(301, 2) == 8 * 301 * 45
+    assert 1 <= memory_limit(301, 2) and memory_limit(10**9, 0) == 1
+    s = Sizer()
+    assert s.size("K", 301, 0) == min(FIRST, memory_limit(301, 0))
+    s.measured("K", 301, FIRST, 1.0)                 # first measurement: double
+    assert s.states[("K", 301)].size == 2 * FIRST
+    s.measured("K", 301, 2 * FIRST, 2.0 / (1.01 * GAIN))      # throughput rose by GAIN: double again
+    assert s.states[("K", 301)].size == 4 * FIRST
+    s.measured("K", 301, 4 * FIRST, 4.0)             # no longer pays: back one step, settled
+    assert s.states[("K", 301)].size == 2 * FIRST and s.states[("K", 301)].settled
+    s.measured("K", 301, 10, 0.001)                  # a partial batch changes nothing
+    assert s.states[("K", 301)].size == 2 * FIRST
