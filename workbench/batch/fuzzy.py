@@ -51,7 +51,7 @@ class FuzzyKernel:
 
     def __init__(self, controllers: Sequence[Any]):
         self.b = len(controllers)
-        self.groups = [_Group(c, idx) for c, idx in distinct(controllers)]
+        self.groups = [_Group(c, idx) for c, idx in distinct(controllers)]   # engines' tables as arrays once
         self.failures: dict[int, SimulationError] = {}
 
     @staticmethod

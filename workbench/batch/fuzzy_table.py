@@ -20,8 +20,7 @@ from workbench.fuzzy.fast import Table
 from workbench.fuzzy.inference import System, values_and_activations
 
 
-def _line(table: Table, x: np.ndarray, inverse: bool) -> np.ndarray:
-    vals = np.asarray(table.values)
+def _line(table: Table, vals: np.ndarray, x: np.ndarray, inverse: bool) -> np.ndarray:
     pos = (x - table.lo[0]) * (1.0 / table.step[0]) if inverse else (x - table.lo[0]) / table.step[0]
     i = np.minimum(pos.astype(np.int64), table.size[0] - 2) if inverse else \
         np.clip(pos.astype(np.int64), 0, table.size[0] - 2)
@@ -29,8 +28,7 @@ def _line(table: Table, x: np.ndarray, inverse: bool) -> np.ndarray:
     return np.asarray(a + (pos - i) * (vals[i + 1] - a))
 
 
-def _plane(table: Table, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
-    vals = np.asarray(table.values)
+def _plane(table: Table, vals: np.ndarray, x0: np.ndarray, x1: np.ndarray) -> np.ndarray:
     (n0, n1), (lo0, lo1), (st0, st1) = table.size, table.lo, table.step
     p, q = (x0 - lo0) / st0, (x1 - lo1) / st1
     i, j = np.clip(p.astype(np.int64), 0, n0 - 2), np.clip(q.astype(np.int64), 0, n1 - 2)
@@ -44,21 +42,22 @@ class TableEvaluator:
     """``evaluate(values)`` of a fast engine for arrays (B,) of inputs, equal to its one-point path."""
 
     def __init__(self, engine: Any):
-        self.plan: list[tuple[System, Table | None]] = list(zip(engine.systems, engine.tables))
-        self.inverse = all(t is not None and len(t.size) == 1 for _, t in self.plan)
+        self.plan: list[tuple[System, Table | None, np.ndarray]] = [
+            (s, t, np.asarray(t.values if t is not None else [], dtype=float)) for s, t in zip(engine.systems, engine.tables)]
+        self.inverse = all(t is not None and len(t.size) == 1 for _, t, _ in self.plan)
 
     def evaluate(self, values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Crisp outputs at every point; NaN where no rule fired."""
         out = {}
-        for system, table in self.plan:
+        for system, table, vals in self.plan:
             xs = [np.minimum(np.maximum(np.asarray(values[n], dtype=float), lo), hi)
                   for n, (lo, hi) in zip(system.inputs, system.bounds)]
             if table is None:
                 y = np.full(len(xs[0]) if xs else 1, np.nan)
             elif len(table.size) == 1:
-                y = _line(table, xs[0], self.inverse)
+                y = _line(table, vals, xs[0], self.inverse)
             else:
-                y = _plane(table, xs[0], xs[1])
+                y = _plane(table, vals, xs[0], xs[1])
             bad = np.isnan(y)
             if bad.any():
                 y = y.copy()

@@ -37,6 +37,7 @@ SUITES: dict[str, str] = {
     "mpc": "workbench.bench.mpc:suite",
     "report": "workbench.bench.report:suite",
     "sweep": "workbench.bench.sweep:suite",
+    "batch": "workbench.bench.batch:suite",
     "grade": "workbench.bench.grade:suite",
     "inputs": "workbench.bench.inputs:suite",
 }
