@@ -82,6 +82,13 @@ def upsampled(x: np.ndarray, mf: np.ndarray, c: np.ndarray, implication: str
     return grid, aggregate_sets(x, mf, c, grid, implication), first, many
 
 
+def _row_sum(a: np.ndarray) -> np.ndarray:
+    """Sum of each row, in the same order whatever the number of rows: the rows are made
+    contiguous first (a strided reduction adds in another order than a single row's pairwise
+    sum), so a point's crisp value does not depend on which other points it is evaluated with."""
+    return np.ascontiguousarray(a).sum(axis=1)
+
+
 def _centroid(grid: np.ndarray, agg: np.ndarray, first: np.ndarray) -> np.ndarray:
     dx = np.diff(grid, axis=1)
     y1, y2 = agg[:, :-1], agg[:, 1:]
@@ -89,7 +96,7 @@ def _centroid(grid: np.ndarray, agg: np.ndarray, first: np.ndarray) -> np.ndarra
     area = 0.5 * dx * s
     ok = (s > 0) & (dx > 0)
     moment = np.where(ok, grid[:, :-1] + dx * (2.0 * y2 + y1) / (3.0 * np.where(ok, s, 1.0)), 0.0)
-    return (moment * area).sum(axis=1) / np.maximum(area.sum(axis=1), np.finfo(float).eps)
+    return _row_sum(moment * area) / np.maximum(_row_sum(area), np.finfo(float).eps)
 
 
 def _bisector(grid: np.ndarray, agg: np.ndarray, first: np.ndarray) -> np.ndarray:
@@ -124,7 +131,7 @@ def _of_maximum(pick: str) -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.
     def method(grid: np.ndarray, agg: np.ndarray, first: np.ndarray) -> np.ndarray:
         at = (agg == agg.max(axis=1, keepdims=True)) & first
         if pick == "mom":
-            return (grid * at).sum(axis=1) / at.sum(axis=1)
+            return _row_sum(grid * at) / at.sum(axis=1)
         if pick == "som":
             return np.where(at, grid, np.inf).min(axis=1)
         return np.where(at, grid, -np.inf).max(axis=1)
