@@ -66,8 +66,8 @@ class FuzzyKernel:
              theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """Commands (v [m/s], ω [rad/s]) of every run, and the diagnostics."""
         e1, e2, e3 = errors(r.x, r.y, r.theta, x, y, theta)
-        signal = {"range_error": _libm(math.hypot, e1, e2), "heading_error": _libm(math.atan2, e2, e1), "e1": e1, "e2": e2,
-                  "e3": e3, "v_ref": r.v, "omega_ref": r.omega}
+        signal = {"range_error": _libm(math.hypot, e1, e2), "heading_error": _libm(math.atan2, e2, e1),
+                  "e1": e1, "e2": e2, "e3": e3, "v_ref": r.v, "omega_ref": r.omega}
         v, w = r.v * np.cos(e3), r.omega.copy()
         missing, clipped = np.zeros(self.b), np.zeros(self.b)
         for g in self.groups:

@@ -43,7 +43,8 @@ class TableEvaluator:
 
     def __init__(self, engine: Any):
         self.plan: list[tuple[System, Table | None, np.ndarray]] = [
-            (s, t, np.asarray(t.values if t is not None else [], dtype=float)) for s, t in zip(engine.systems, engine.tables)]
+            (s, t, np.asarray(t.values if t is not None else [], dtype=float))
+            for s, t in zip(engine.systems, engine.tables)]
         self.inverse = all(t is not None and len(t.size) == 1 for _, t, _ in self.plan)
 
     def evaluate(self, values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

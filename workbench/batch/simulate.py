@@ -30,7 +30,8 @@ def simulate_batch(runs: Sequence[LoadedScenario], controllers: Sequence[Any], r
     references through ``kernel``; one Result, or the run's error, per run."""
     b, n = len(runs), runs[0].scenario.n_steps
     plant = Plant(runs)
-    ref = np.stack([np.stack([r.t[:n], r.x[:n], r.y[:n], r.theta[:n], r.v[:n], r.omega[:n]], axis=1) for r in references], axis=2)
+    ref = np.stack([np.stack([r.t[:n], r.x[:n], r.y[:n], r.theta[:n], r.v[:n], r.omega[:n]], axis=1)
+                    for r in references], axis=2)   # (sample, signal, run)
     rec = np.empty((n, len(LOOP_COLUMNS), b))
     diag = {name: np.full((n, b), np.nan) for name in kernel.diagnostic_names}
     ctime = np.empty(n, dtype=np.int64)

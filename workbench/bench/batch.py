@@ -85,7 +85,8 @@ def suite(quick: bool) -> list[Figure]:
                f"{count} paper runs (301 steps, half fuzzy fast engine, half MPC), own start poses, batched in one "
                f"process (paths {sorted(paths)}); batch sizes calibrated: {chosen}"),
         Figure("batch_fuzzy_mpc_loop_wall_scaled", loop, "s", "",
-               None, f"the one-run loop on a sample of {sample} of the same runs, scaled by {count // sample} (not run whole)"),
+               None, f"the one-run loop on a sample of {sample} of the same runs, scaled by {count // sample} "
+               "(not run whole)"),
         Figure("batch_speedup_over_loop", loop / batched, "x", ">= 10x", loop / batched >= 10.0,
                "scaled loop time over batched time, measured in the same run"),
     ]
