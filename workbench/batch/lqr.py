@@ -9,26 +9,18 @@ from typing import Any, Sequence
 import numpy as np
 
 from workbench.batch.kernel import RefArrays, distinct
-from workbench.batch.mpc import feedforward, refuse_feedforward
+from workbench.batch.mpc import FeedforwardKernel, feedforward
 from workbench.batch.plant import errors
-from workbench.errors import SimulationError
 
 
-class LQRKernel:
+class LQRKernel(FeedforwardKernel):
     """Batched LQR; diagnostics u1, u2 and gain_held as the one-run law records them."""
 
     diagnostic_names: tuple[str, ...] = ("u1", "u2", "gain_held")
 
     def __init__(self, controllers: Sequence[Any]):
+        super().__init__(controllers)
         self.groups = distinct(controllers)
-        self.b = len(controllers)
-        self.ff = [c.settings.feedforward for c in controllers]
-        self.failures: dict[int, SimulationError] = {}
-
-    @staticmethod
-    def refuse(controllers: Sequence[Any]) -> str:
-        """Why these LQR controllers cannot be batched ("" if they can)."""
-        return refuse_feedforward(controllers)
 
     def step(self, k: int, r: RefArrays, x: np.ndarray, y: np.ndarray,
              theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:

@@ -71,14 +71,28 @@ def horizon_gains(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray, f_
     return np.linalg.solve(hess, np.swapaxes(qg, 1, 2) @ (f_r - f))
 
 
-class MPCKernel:
+class FeedforwardKernel:
+    """What the MPC and LQR kernels share: the runs' feedforward laws (from the MPC settings) and
+    the refusal of a feedforward without an elementwise twin here."""
+
+    def __init__(self, controllers: Sequence[Any]):
+        self.b = len(controllers)
+        self.ff = [c.settings.feedforward for c in controllers]
+        self.failures: dict[int, SimulationError] = {}
+
+    @staticmethod
+    def refuse(controllers: Sequence[Any]) -> str:
+        """Why these controllers cannot be batched ("" if they can)."""
+        return refuse_feedforward(controllers)
+
+
+class MPCKernel(FeedforwardKernel):
     """Batched closed-form MPC; diagnostics u1, u2 as the one-run law records them."""
 
     diagnostic_names: tuple[str, ...] = ("u1", "u2")
 
     def __init__(self, controllers: Sequence[Any]):
-        self.b = len(controllers)
-        self.ff = [c.settings.feedforward for c in controllers]
+        super().__init__(controllers)
         by_h: dict[int, list[tuple[Any, np.ndarray]]] = {}
         for c, idx in distinct(controllers):
             by_h.setdefault(c.settings.horizon, []).append((c, idx))
@@ -88,12 +102,6 @@ class MPCKernel:
             q, r = np.stack([m[0] for m in mats]), np.stack([m[1] for m in mats])
             f_r = np.stack([decay_powers(m[2], h) for m in mats])
             self.groups.append((members, q, r, f_r))
-        self.failures: dict[int, SimulationError] = {}
-
-    @staticmethod
-    def refuse(controllers: Sequence[Any]) -> str:
-        """Why these MPC controllers cannot be batched ("" if they can)."""
-        return refuse_feedforward(controllers)
 
     def step(self, k: int, r: RefArrays, x: np.ndarray, y: np.ndarray,
              theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
