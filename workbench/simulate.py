@@ -7,7 +7,7 @@ every controller), record, integrate Eq. 6 with what the wheels produce (gain er
 :mod:`workbench.disturbance`).
 Tracking errors are recomputed afterwards from the recorded poses (vectorised), so the loop
 only does what the robot does. :func:`make_result` turns the loop's record into a
-:class:`~workbench.results.Result` (the batched loop of :mod:`workbench.sweep.batch` uses it too).
+:class:`~workbench.results.Result` (the lockstep batches of :mod:`workbench.batch` use it too).
 """
 
 from __future__ import annotations
