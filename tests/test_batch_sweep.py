@@ -45,8 +45,8 @@ def test_runs_csv_has_the_path_column_and_no_batch_forces_the_loop(tmp_path):
     from workbench.sweep.engine import run_sweep
 
     spec = tmp_path / "s.toml"
-    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama", "samson"]\n'
-                    'samples = 3\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
+    spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama"]\n'
+                    'samples = 4\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
     run_sweep(spec, tmp_path / "a", workers=1)
     run_sweep(spec, tmp_path / "b", workers=1, batch=False)
     a, b = pd.read_csv(tmp_path / "a" / "runs.csv"), pd.read_csv(tmp_path / "b" / "runs.csv")
@@ -59,7 +59,7 @@ def test_the_cli_flag_no_batch_forces_the_loop(tmp_path, cli):
 
     spec = tmp_path / "s.toml"
     spec.write_text(f'scenario = "{ROOT / "scenarios" / "paper.toml"}"\ncontrollers = ["kanayama"]\n'
-                    'samples = 2\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
+                    'samples = 4\n[[axes]]\nlocation = "start.distance"\nrandom = "uniform"\nlow = 0.0\nhigh = 1.5\n')
     for flag, path in (("--batch", "batch"), ("--no-batch", "loop")):
         done = cli("sweep", str(spec), "--workers", "1", "--no-report", "-o", str(tmp_path / flag), flag)
         assert done.returncode == 0, done.stderr

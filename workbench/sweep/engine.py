@@ -192,8 +192,8 @@ class _Execution:
     def run(self, pending: Iterable[Task], record: bool, tasks: int) -> Iterator[list[dict[str, Any]]]:
         workers = 1 if self.client is None else self.workers
         size = chunk_size(tasks, workers, chunk_limit() if self.batch else 25)
-        if self.batch:   # a batch needs runs to share it: at least batch.sizing.FIRST per chunk
-            size = max(size, min(tasks, FIRST))
+        if self.batch:   # a batch needs runs to share it: up to batch.sizing.FIRST, at least two chunks
+            size = max(size, min(FIRST, math.ceil(tasks / 2)))
         if self.client is None:
             return _local(pending, record, size, self.batch)
         return _dask(self.client, pending, record, self.workers, size, self.batch)
