@@ -28,11 +28,14 @@ from workbench.cli.group import cli
 @click.option("--steps", default=None, metavar="all|none|'every N'",
               help="Step rows recorded per run (runs.csv always has every run): all, none or 'every N'; "
                    "default the spec's steps.")
+@click.option("--batch/--no-batch", default=True,
+              help="Step runs of batchable controllers together (default; runs.csv column path); --no-batch: one loop per run.")
 @click.option("--report/--no-report", default=True, help="Write the sweep report (figures and tables) afterwards.")
 @click.option("--report-only", is_flag=True, help="Only (re)write the report of the output folder, from its CSVs.")
 def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | None, force: bool, retry_failed: bool,
           limit: int | None,
-          controllers: tuple[str, ...], fmt: str, steps: str | None, report: bool, report_only: bool) -> None:
+          controllers: tuple[str, ...], fmt: str, steps: str | None, batch: bool, report: bool,
+          report_only: bool) -> None:
     """Run the sweep SPEC (sweeps/*.toml): every point, on a local or remote Dask cluster.
 
     Exit status 0 when runs finished (failed runs are rows with their error, and a warning says
@@ -65,7 +68,7 @@ def sweep(spec: Path, out: Path | None, scheduler: str | None, workers: int | No
         try:
             summary = run_sweep(spec, folder, workers=workers, scheduler=scheduler, force=force, limit=limit,
                                 controllers=list(controllers) or None, fmt=fmt, progress=show, retry_failed=retry_failed,
-                                command=command, steps=steps)
+                                command=command, steps=steps, batch=batch)
         finally:
             if bar.live.is_started:
                 bar.stop()

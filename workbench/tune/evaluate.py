@@ -5,9 +5,9 @@ it reads) and every case of a run set (a scenario with its start pose and distur
 returns the metrics of each pair in one array. The runs are sweep tasks
 (:class:`workbench.sweep.plan.Task`) executed by :func:`workbench.sweep.worker.run_chunk`, one
 chunk per candidate, so the runs of one candidate from different start poses are stepped
-together wherever the batched simulator has a law for the controller
-(:mod:`workbench.sweep.batch`), and a lockstep simulator of every controller slots in at that
-one seam. :class:`Pool` keeps one local Dask cluster (or a client of ``--scheduler``) for the
+together in lockstep wherever the controller can be batched (:mod:`workbench.batch`: Kanayama,
+Samson, LQR, the closed-form MPC, both fuzzy engines that can; the others take the one-run
+loop). :class:`Pool` keeps one local Dask cluster (or a client of ``--scheduler``) for the
 whole study.
 """
 
