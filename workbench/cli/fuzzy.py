@@ -31,8 +31,11 @@ def _angles(rb: Any, path: Path) -> list[str]:
               help="Folder for the figures: memberships, control curves/surfaces, rule matrices and table, firing view.")
 @click.option("--at", "at", multiple=True, metavar="INPUT=VALUE",
               help="Input values of the rule-firing view (default: the middle of each universe).")
-def inspect(rulebase: Path, out: Path | None, at: tuple[str, ...]) -> None:
-    """Show a fuzzy system's variables, terms and rules; with --out, draw its figures."""
+@click.option("--html", "html_path", type=click.Path(path_type=Path), default=None, metavar="FILE.html",
+              help="Write a self-contained page with the interactive rule and surface viewer.")
+def inspect(rulebase: Path, out: Path | None, at: tuple[str, ...], html_path: Path | None) -> None:
+    """Show a fuzzy system's variables, terms and rules; with --out, draw its figures; with --html,
+    write the interactive rule and surface viewer."""
     from rich.console import Console
     from rich.table import Table
 
@@ -44,6 +47,11 @@ def inspect(rulebase: Path, out: Path | None, at: tuple[str, ...]) -> None:
     values = parse_assignments(at, rb, "argument --at") if at else None
     if out is not None:
         check_writable_dir(out)
+    if html_path is not None:
+        from workbench.report.viewer import write_viewer_page
+
+        write_viewer_page(rb, rulebase, html_path)
+        click.echo(f"wrote {html_path.resolve()}")
     console = Console()
     console.print(f"[bold]{rb.name}[/bold]: {rb.description}")
     inf = rb.inference

@@ -15,6 +15,7 @@ from typing import Any, Callable
 from workbench.files import check_writable_dir, sha256_file, write_text_atomic
 from workbench.manifest import library_versions, platform_info
 from workbench.report.spec import LoadedSpec, load_spec
+from workbench.report.widgets import plain
 
 
 @dataclass
@@ -89,10 +90,11 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
         progress("tables and figures")
     art = Artifacts(folder, previous)
     art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
-    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress)
+    widgets: list[Any] = []
+    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
     md = document.markdown_report(spec, planned, sections)
-    write_text_atomic(folder / "report.md", md)
-    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title))
+    write_text_atomic(folder / "report.md", plain(md, widgets))
+    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title, widgets))
     write_text_atomic(folder / "manifest.json",
                       json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": art.reused},
                                  indent=2, sort_keys=True, default=str) + "\n")

@@ -14,7 +14,10 @@ from workbench.report import figures as F
 from workbench.report import tables as T
 from workbench.report import extras
 from workbench.report.artifacts import Artifacts
+from workbench.report.player import player
 from workbench.report.spec import LoadedSpec
+from workbench.report.widgets import Widget
+from workbench.report.widgets import embed as embed_widgets
 
 Section = tuple[str, str]
 
@@ -57,15 +60,17 @@ def _grid_text(v: Any) -> str:
 
 
 def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts,
-             progress: Any = None) -> list[Section]:
+             progress: Any = None, widgets: list[Widget] | None = None) -> list[Section]:
     """Write tables and figures into ``folder`` (reusing unchanged figures through ``art``) and
-    return the report's sections."""
+    return the report's sections; the interactive parts (run players, rule viewers) are appended
+    to ``widgets`` and stand as markers in the sections' text."""
     from workbench.report import verdict as V
     from workbench.report import narrative as N
     from workbench.report.labels import command, display_names
 
     rep = spec.spec.report
     ver = spec.spec.verdict
+    widgets = widgets if widgets is not None else []
     tabdir = folder / "tables"
     tabdir.mkdir(parents=True, exist_ok=True)
     out: list[Section] = []
@@ -155,6 +160,10 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                  f"(direction `{sc.trajectory.direction}`); Ts = {sc.simulation.ts:g} s, {sc.simulation.duration:g} s; "
                  f"start pose {tuple(sc.initial.pose)}; S_max = {sc.robot.s_max:g} m/s, Ω_max = {sc.robot.omega_max:g} rad/s, "
                  f"β_max = {sc.robot.max_wheel_acceleration:g} m/s²."]
+        if len(part):
+            w = player(f"player-{len(widgets)}", name, part, names, sc.robot, cusp_times(by_name[name]))
+            widgets.append(w)
+            lines.append(w.marker)
         if "errors" in rep.figures:
             files = art.make(f"errors_{name}", art.key("errors", all_keys, names),
                              lambda: F.save(F.figure_errors(part, name, names), folder, f"errors_{name}"))
@@ -177,7 +186,7 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art))
+    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, widgets))
     if "stability" in rep.figures:
         out.extend(extras.stability_sections(spec, planned, folder, art, steps, names))
 
@@ -244,8 +253,9 @@ h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
 @media (max-width:800px){body{margin:1em auto;padding:0 .6em}p:has(> img){display:block;width:100%;margin:0}}"""
 
 
-def html_report(md: str, folder: Path, title: str) -> str:
-    """Render the Markdown with markdown-it and embed every figure as a PNG data URI."""
+def html_report(md: str, folder: Path, title: str, widgets: list[Widget] | None = None, head: str = "") -> str:
+    """Render the Markdown with markdown-it, embed every figure as a PNG data URI and every
+    widget (with its script, once) where its marker stands; ``head`` is added to the head."""
     from markdown_it import MarkdownIt
 
     renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
@@ -259,5 +269,7 @@ def html_report(md: str, folder: Path, title: str) -> str:
     body = re.sub(r'src="([^":]+\.png)"', embed, body)
     body = re.sub(r"<h2>(.*?)</h2>",
                   lambda m: f'<h2 id="{_anchor(html.unescape(re.sub(r"<[^>]+>", "", m.group(1))))}">{m.group(1)}</h2>', body)
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style></head><body>\n{body}\n</body></html>\n")
+    body, scripts = embed_widgets(body, widgets or [])
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{html.escape(title)}</title>"
+            f"<style>{_CSS}</style>{head}</head><body>\n{body}\n{scripts}</body></html>\n")

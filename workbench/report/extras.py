@@ -10,8 +10,10 @@ from typing import Any
 Section = tuple[str, str]
 
 
-def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any) -> list[Section]:
-    """Membership-function and control-surface figures of every rule base in the report."""
+def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any,
+                   widgets: list[Any] | None = None) -> list[Section]:
+    """Membership-function and control-surface figures of every rule base in the report, and its
+    rule and surface viewer (appended to ``widgets`` when given)."""
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
     from workbench.files import sha256_file
@@ -39,6 +41,11 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
         lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "
                  "comments in the rule-base file for the criteria that chose them)."]
+        if widgets is not None:
+            from workbench.report.viewer import rule_viewer
+
+            widgets.append(rule_viewer(load(path), f"viewer-{len(widgets)}"))
+            lines.append(widgets[-1].marker)
         lines += [f"![{Path(f).stem}]({f})" for f in files if f.endswith(".png")]
         out.append((f"Fuzzy rule base `{Path(path).stem}`: membership functions and control curves", "\n\n".join(lines)))
     return out
