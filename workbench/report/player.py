@@ -73,8 +73,8 @@ def player_data(steps: "pd.DataFrame", names: Mapping[str, str], robot: Any, cus
         k = int(np.argmin(np.abs(t - c)))
         cusp_points.append({"t": float(c), "x": float(x_ref[k]), "y": float(y_ref[k])})
     note = (f"All {samples} samples are frames." if len(idx) == samples else
-            f"A long run: every {idx[1] - idx[0]}th of the {samples} samples is embedded ({len(idx)} frames) to keep "
-            "the page light; steps.csv holds all of them.")
+            f"A long run: one frame every {idx[1] - idx[0]} samples ({len(idx)} of {samples}, the last one kept) is "
+            "embedded, to keep the page light; steps.csv holds all of them.")
     payload = {"frames": len(idx), "samples": samples, "note": note, "cusps": cusp_points,
                "robot": {"axle_length": robot.axle_length, "wheel_radius": robot.wheel_radius,
                          "s_max": robot.s_max, "omega_max": robot.omega_max}}

@@ -120,6 +120,9 @@
         c.strokeStyle = "#b00"; c.lineWidth = 1.5; c.beginPath(); c.arc(p[0], p[1], 7, 0, 2 * Math.PI); c.stroke();
         c.fillStyle = "#b00"; c.fillText("cusp t=" + q.t.toFixed(2) + " s", p[0] + 9, p[1] - 6);
       });
+      var r0 = runs[0], rp0 = P(r0.x_ref[k], r0.y_ref[k]);      // the reference point, under the robots
+      c.fillStyle = "#000"; c.beginPath(); c.arc(rp0[0], rp0[1], 4, 0, 2 * Math.PI); c.fill();
+      c.fillText("reference", rp0[0] + 6, rp0[1] + 12);
       self.drawn = {};
       runs.forEach(function (r) {
         if (!shown[r.label]) return;
@@ -129,9 +132,6 @@
         robot(c, r.x[k], r.y[k], r.theta[k], r.colour);
         self.drawn[r.label] = { x: r.x[k], y: r.y[k], theta: r.theta[k], x_ref: r.x_ref[k], y_ref: r.y_ref[k], px: bp[0], py: bp[1] };
       });
-      var r0 = runs[0], rp0 = P(r0.x_ref[k], r0.y_ref[k]);
-      c.fillStyle = "#000"; c.beginPath(); c.arc(rp0[0], rp0[1], 4, 0, 2 * Math.PI); c.fill();
-      c.fillText("reference", rp0[0] + 6, rp0[1] + 12);
       drawSpeeds(k);
       scrub.value = String(k);
       clock.textContent = "t = " + D.t[k].toFixed(2) + " s (sample " + D.index[k] + " of " + D.samples + ")";
