@@ -96,9 +96,13 @@ class Artifacts:
         self.reused: list[str] = []
 
     @staticmethod
-    def key(*parts: Any) -> str:
-        """Key of an artifact from what determines it (plus the workbench version)."""
-        return sha256_text(json.dumps([workbench.__version__, *parts], sort_keys=True, default=str))[:20]
+    def key(*parts: Any, code: str | None = None) -> str:
+        """Key of an artifact from what determines it, the workbench version and the fingerprint
+        of the code that makes it (default: the report layer's, :func:`keys.report_code`)."""
+        from workbench.report.keys import report_code
+
+        return sha256_text(json.dumps([workbench.__version__, code or report_code(), *parts], sort_keys=True,
+                                      default=str))[:20]
 
     def _copy(self, old: dict[str, Any]) -> bool:
         """Copy the previous report's files of one artifact if every one of them is verified."""

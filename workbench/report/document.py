@@ -50,6 +50,28 @@ def _pair(spec: LoadedSpec, planned: list[Any]) -> list[str]:
     return [w for w in wanted if w in labels][:2]
 
 
+def _study_part(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any], r: Any, scenario: str, ver: Any,
+                progress: Any) -> tuple[str, str]:
+    """(key, table) of one controller's start-pose study, ``tables/start_poses_<scenario>_<label>.csv``:
+    keyed by its own run key and the grid, so editing one controller's rule base recomputes only its
+    half of the study."""
+    from workbench.report import verdict as V
+    from workbench.report.keys import fingerprint
+    from workbench.report.runs import build
+
+    rel = f"tables/start_poses_{scenario}_{r.label}.csv"
+    grid = ver.model_dump(include={"approach_s", "distances", "bearings_deg", "headings_deg"})
+    key = art.key("start_pose_study", r.key, grid, code=fingerprint(("workbench.report.verdict",)))
+
+    def draw() -> list[str]:
+        V.write(folder, f"start_poses_{scenario}_{r.label}", V.study(planned, scenario, [r.label], ver,
+                                                                      lambda q: build(q, spec), progress))
+        return [rel]
+
+    art.make(f"start_poses_{scenario}_{r.label}", key, draw)
+    return key, rel
+
+
 def _grid_text(v: Any) -> str:
     from workbench.report.verdict import poses
 
@@ -88,17 +110,21 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
         from workbench.report.runs import build
 
         for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
-            keys = [r.key for r in planned if r.scenario.name == name and r.label in pair]
             csv = f"tables/start_poses_{name}.csv"
+            parts = [_study_part(art, folder, spec, planned, r, name, ver, progress)
+                     for lab in pair for r in planned if r.scenario.name == name and r.label == lab]
 
-            def draw(name: str = name, csv: str = csv) -> list[str]:
-                table = V.study(planned, name, pair, ver, lambda r: build(r, spec), progress)
+            def draw(name: str = name, csv: str = csv, parts: list[tuple[str, str]] = parts) -> list[str]:
+                import pandas as pd
+
+                table = pd.concat([pd.read_csv(folder / f) for _, f in parts], ignore_index=True)
                 V.write(folder, f"start_poses_{name}", table)
                 own = V.own_start(by_name[name])
                 paper_vals = spec.spec.paper.table4 if name == paper_scn else {}
                 return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, f"start_poses_{name}")]
 
-            files = art.make(f"start_poses_{name}", art.key("start_poses", keys, pair, ver.model_dump()), draw)
+            files = art.make(f"start_poses_{name}", art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump()),
+                             draw)
             import pandas as pd
 
             studies[name] = pd.read_csv(folder / csv)

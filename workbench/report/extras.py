@@ -16,27 +16,13 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     rule and surface viewer (appended to ``widgets`` when given)."""
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
-    from workbench.files import sha256_file
     from workbench.fuzzy.io import load
-    from workbench.fuzzy.inspection import figure_data
-    from workbench.report.fuzzy_plots import write_figures
+    from workbench.report.fuzzy_plots import report_figures
 
     paths = list(dict.fromkeys(r.options["rulebase"] for r in planned if r.spec.type == "fuzzy" and "rulebase" in r.options))
     out: list[Section] = []
     for path in paths:
-        def draw(path: str = path) -> list[str]:
-            rb = load(path)
-            data = figure_data(rb)
-            if "membership" not in wanted:
-                data.variables = []
-            if "control_surfaces" not in wanted:
-                data.curves, data.matrices = [], []
-            data.firing = []
-            units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
-            pngs = write_figures(data, folder / "figures", svg=True, units=units)
-            return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
-
-        files = art.make(f"fuzzy_{Path(path).stem}", art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
+        files = report_figures(art, folder, load(path), wanted)
         name, description = _title(path, load)
         lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "

@@ -8,7 +8,7 @@ figure of a :class:`~workbench.fuzzy.inspection.FigureData` into PNG files.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -144,70 +144,68 @@ def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, 
     return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
 
 
-def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None) -> list[Path]:
-    """Draw every figure of ``data`` (a FigureData) as PNG (and SVG) files in ``out``; returns the
-    PNG paths. ``units`` (variable name → unit) labels the axes of control curves and surfaces
-    (default: the units of ``data.variables``). Figures use fixed margins and no pyplot state
-    (see :func:`figures.new_figure`) and are saved through :func:`workbench.report.audit.save_figure`."""
-    from workbench.report.audit import save_figure
+def figure_makers(data: Any, units: dict[str, str] | None = None) -> list[tuple[str, Callable[[], Any], Any]]:
+    """(file stem, maker, what it shows) of every figure of ``data`` (a FigureData): ``maker()``
+    draws the figure; what it shows (arrays and names) keys it in a report. ``units`` (variable
+    name → unit) labels the axes of control curves and surfaces (default: the units of
+    ``data.variables``). Figures use fixed margins and no pyplot state (see :func:`figures.new_figure`)."""
     from workbench.report.figures import new_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
     units = dict(units) if units is not None else {v["name"]: v["unit"] for v in data.variables}
+    out: list[tuple[str, Callable[[], Any], Any]] = []
 
-    def save(fig: Any, name: str) -> None:
-        path = out / f"{safe_name(data.name)}_{safe_name(name)}.png"
-        save_figure(fig, path, svg=svg)
-        paths.append(path)
+    def stem(name: str) -> str:
+        return f"{safe_name(data.name)}_{safe_name(name)}"
 
-    for v in data.variables:
+    def membership(v: dict[str, Any]) -> Any:
         window = crowded_window(v["x"], v["terms"])
         if window is None:
             fig = new_figure(7, 3.4, top=0.4)
             ax = fig.subplots()
             plot_memberships(ax, v["x"], v["terms"], v["name"], v["unit"])
             ax.set_title(f"membership functions of {v['name']}", fontsize=10)
-        else:
-            fig = new_figure(10, 3.6, top=0.45)
-            full, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1], "wspace": 0.25})
-            plot_memberships(full, v["x"], v["terms"], v["name"], v["unit"], window=(window[1], float(v["x"][-1])))
-            full.set_xlim(float(v["x"][0]), float(v["x"][-1]))
-            full.axvspan(window[0], window[1], color="0.85", zorder=0, label="zoomed at right")
-            full.legend(fontsize=7, loc="center right", framealpha=0.9)
-            full.set_title("whole universe", fontsize=9)
-            plot_memberships(zoom, v["x"], v["terms"], v["name"], v["unit"], window=window)
-            zoom.set_title(f"zoom: {window[0]:.3g} to {window[1]:.3g} {v['unit']}".rstrip(), fontsize=9)
-            fig.suptitle(f"membership functions of {v['name']}", fontsize=10)
-        save(fig, f"mf_{v['kind']}_{v['name']}")
-    for c in data.curves:
+            return fig
+        fig = new_figure(10, 3.6, top=0.45)
+        full, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1], "wspace": 0.25})
+        plot_memberships(full, v["x"], v["terms"], v["name"], v["unit"], window=(window[1], float(v["x"][-1])))
+        full.set_xlim(float(v["x"][0]), float(v["x"][-1]))
+        full.axvspan(window[0], window[1], color="0.85", zorder=0, label="zoomed at right")
+        full.legend(fontsize=7, loc="center right", framealpha=0.9)
+        full.set_title("whole universe", fontsize=9)
+        plot_memberships(zoom, v["x"], v["terms"], v["name"], v["unit"], window=window)
+        zoom.set_title(f"zoom: {window[0]:.3g} to {window[1]:.3g} {v['unit']}".rstrip(), fontsize=9)
+        fig.suptitle(f"membership functions of {v['name']}", fontsize=10)
+        return fig
+
+    def curve(c: dict[str, Any]) -> Any:
         if len(c["inputs"]) == 1:
             fig = new_figure(6, 3.4, top=0.4)
             plot_curve(fig.subplots(), c["axes"][0], c["values"], c["inputs"][0], c["output"], c["unit"],
                        units.get(c["inputs"][0], ""))
-        else:
-            fig = new_figure(6.4, 4.2, top=0.4, right=0.2)
-            plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1],
-                         c["output"], {**units, c["output"]: c["unit"]})
-        save(fig, f"curve_{c['output']}")
-    for m in data.matrices:
+            return fig
+        fig = new_figure(6.4, 4.2, top=0.4, right=0.2)
+        plot_surface(fig.subplots(), c["axes"][0], c["axes"][1], c["values"], c["inputs"][0], c["inputs"][1],
+                     c["output"], {**units, c["output"]: c["unit"]})
+        return fig
+
+    def matrix(m: dict[str, Any]) -> Any:
         fig = new_figure(6, 4.5, left=0.9, top=0.4)
         plot_rule_matrix(fig.subplots(), m["row_terms"], m["col_terms"], m["cells"], m["rows"], m["cols"], m["output"])
-        save(fig, f"rules_{m['output']}")
-    table = getattr(data, "rule_table", None)
-    if table and table.get("rows"):
+        return fig
+
+    def rule_table(table: dict[str, Any]) -> Any:
         rows = table["rows"]
         fig = new_figure(min(2.0 + 1.1 * len(table["columns"]), 16), 1.0 + 0.25 * len(rows), left=0.9, top=0.4)
         plot_rule_table(fig.subplots(), table["columns"], rows)
-        save(fig, "rules")
-    for f in data.firing:
+        return fig
+
+    def firing(f: dict[str, Any]) -> Any:
         if "grid" not in f:   # a Sugeno output: the activations alone
             fig = new_figure(6, 3.6, left=1.6, top=0.4)
             ax = fig.subplots()
             plot_activations(ax, f["rules"])
             ax.set_title(f"rule activations, {f['output']} = {f['value']:.4g}", fontsize=9)
-            save(fig, f"firing_{f['output']}")
-            continue
+            return fig
         fig = new_figure(10, 3.6, left=1.6, top=0.4)
         a1, a2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 2], "wspace": 0.35})
         plot_activations(a1, f["rules"])
@@ -215,5 +213,88 @@ def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str]
         a1.set_title(f"rule activations at {at}", fontsize=9)
         plot_firing(a2, f["x"], f["terms"], f["grid"], f["set"], f["value"], f["output"], f["unit"])
         a2.set_title(f"aggregated {f['output']} set and its defuzzified value", fontsize=9)
-        save(fig, f"firing_{f['output']}")
+        return fig
+
+    for v in data.variables:
+        out.append((stem(f"mf_{v['kind']}_{v['name']}"), lambda v=v: membership(v), v))
+    for c in data.curves:
+        out.append((stem(f"curve_{c['output']}"), lambda c=c: curve(c), (c, units)))
+    for m in data.matrices:
+        out.append((stem(f"rules_{m['output']}"), lambda m=m: matrix(m), m))
+    table = getattr(data, "rule_table", None)
+    if table and table.get("rows"):
+        out.append((stem("rules"), lambda: rule_table(table), table))
+    for f in data.firing:
+        out.append((stem(f"firing_{f['output']}"), lambda f=f: firing(f), f))
+    return out
+
+
+def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None) -> list[Path]:
+    """Draw every figure of ``data`` (a FigureData, see :func:`figure_makers`) as PNG (and SVG)
+    files in ``out`` through :func:`workbench.report.audit.save_figure`; returns the PNG paths."""
+    from workbench.report.audit import save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, make, _ in figure_makers(data, units):
+        path = out / f"{name}.png"
+        save_figure(make(), path, svg=svg)
+        paths.append(path)
     return paths
+
+
+def digest(obj: Any) -> str:
+    """SHA-256 of what a figure shows: arrays by dtype, shape and bytes; mappings, sequences and
+    plain values by their items and reprs (for an artifact key).
+
+    Examples
+    --------
+    >>> digest({"x": np.arange(3.0)}) == digest({"x": np.arange(3.0)}), digest([1]) == digest([2])
+    (True, False)
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+
+    def feed(o: Any) -> None:
+        if isinstance(o, np.ndarray):
+            h.update(f"a{o.dtype}{o.shape}".encode())
+            h.update(np.ascontiguousarray(o).tobytes())
+        elif isinstance(o, dict):
+            h.update(b"{")
+            for k in o:
+                feed(k)
+                feed(o[k])
+            h.update(b"}")
+        elif isinstance(o, (list, tuple)):
+            h.update(b"[")
+            for item in o:
+                feed(item)
+            h.update(b"]")
+        else:
+            h.update(repr(o).encode())
+            h.update(b";")
+
+    feed(obj)
+    return h.hexdigest()
+
+
+def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[str]:
+    """The membership (``membership`` in ``wanted``) and control-curve/surface, rule-matrix and
+    rule-table (``control_surfaces``) figures of ``rb`` in a report, each its own artifact keyed by
+    what it shows: editing one term redraws that variable's figure and the curves, not the rest."""
+    from workbench.fuzzy.inspection import figure_data
+    from workbench.report.figures import save
+
+    data = figure_data(rb)
+    if "membership" not in wanted:
+        data.variables = []
+    if "control_surfaces" not in wanted:
+        data.curves, data.matrices = [], []
+    data.firing = []
+    units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
+    files: list[str] = []
+    for name, make, shows in figure_makers(data, units):
+        key = art.key("fuzzy_figure", name, digest(shows))
+        files += art.make(f"fuzzy_{name}", key, lambda make=make, name=name: save(make(), folder, name))
+    return files

@@ -3,7 +3,9 @@ then reuse each run whose key is unchanged from the previous output and compute 
 
 A run's key is the SHA-256 of everything that determines it: the scenario file's bytes (and a
 CSV trajectory's), the controller type and options with every referenced file replaced by the
-hash of its bytes, and the versions of the workbench and of the numeric libraries.
+hash of its bytes, the versions of the numeric libraries, and the fingerprint of the workbench
+code a run executes (:func:`workbench.report.keys.run_code`: the simulation loop, scenarios and
+controllers with all they import; an edit of the report layer or the CLI recomputes no run).
 """
 
 from __future__ import annotations
@@ -55,7 +57,9 @@ def run_key(loaded: LoadedScenario, ctype: str, options: dict[str, Any]) -> str:
     if isinstance(traj, CsvTrajectory) and loaded.path is not None:
         csv = (loaded.path.parent / traj.path)
         extra = sha256_file(csv) if csv.is_file() else ""
-    versions = {k: v for k, v in library_versions().items()}
+    from workbench.report.keys import run_code
+
+    versions = {**library_versions(), "workbench_code": run_code()}
     payload = {"scenario": loaded.sha256, "csv": extra, "type": ctype, "options": opts, "files": files, "versions": versions}
     return sha256_text(json.dumps(payload, sort_keys=True, default=str))[:20]
 
@@ -139,6 +143,7 @@ def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | Non
 
 def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
     """Copy reused runs from the previous report and simulate the rest; returns (runs, steps)."""
+    from workbench.report.keys import run_code
     from workbench.results import runs_frame, steps_frame
 
     run_frames, step_frames = [], []
@@ -156,7 +161,8 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
         if progress:
             progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
         res = simulate(r.scenario, build(r), r.scenario.reference())
-        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type})
+        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type,
+                                                                 "version_workbench_code": run_code()})
         r.result = res
         run_frames.append(runs_frame([res]))
         step_frames.append(steps_frame([res]))
