@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -15,38 +16,79 @@ DEFAULT_SPEC = Path("reports") / "paper.toml"
 @click.argument("spec", required=False, type=click.Path(path_type=Path))
 @click.option("--out", "-o", type=click.Path(path_type=Path), default=None,
               help="Output folder (default: reports/<spec name>/ under the current folder).")
-@click.option("--watch", is_flag=True, help="Rebuild whenever a rule base, scenario, settings or the spec is saved.")
-def report(spec: Path | None, out: Path | None, watch: bool) -> None:
+@click.option("--watch", is_flag=True, help="Rebuild whenever a rule base, scenario, settings or the spec is saved "
+              "(one warm process: only what an edit changed is recomputed).")
+@click.option("--serve", is_flag=True, help="Also serve the report on http://127.0.0.1:PORT/; the open page reloads "
+              "itself after each rebuild and shows input errors (implies --watch).")
+@click.option("--port", type=click.IntRange(0, 65535), default=8017, show_default=True,
+              help="Port of --serve (0: any free port).")
+def report(spec: Path | None, out: Path | None, watch: bool, serve: bool, port: int) -> None:
     """Build a comparison report (default: reports/paper.toml, the paper's section 6)."""
-    from workbench.errors import InputError, SimulationError
     from workbench.report.build import build_report
-    from workbench.report.spec import load_spec
 
     if spec is None:
         spec = _default_spec()
         click.echo(f"no SPEC given: building {spec}", err=True)
-
-    def once() -> None:
+    if not (watch or serve):
         outcome = build_report(spec, out, progress=lambda m: click.echo(m, err=True))
         click.echo(f"report: {(outcome.out / 'report.html').resolve()} ({len(outcome.computed)} run(s) computed, "
                    f"{len(outcome.reused)} reused, {outcome.seconds:.1f} s)")
-
-    once()
-    if not watch:
         return
+    _live(spec, out, serve, port)
+
+
+def _live(spec: Path, out: Path | None, serve: bool, port: int) -> None:
+    """--watch / --serve: a warm builder, rebuilt on every save of an input file until Ctrl-C."""
     from watchfiles import watch as watch_files
 
-    files = load_spec(spec).input_files()
-    click.echo(f"watching {len(files)} file(s); Ctrl-C to stop", err=True)
-    for _changes in watch_files(*{f.parent for f in files}, watch_filter=lambda _c, p: Path(p).resolve() in set(files)):
+    from workbench.errors import InputError
+    from workbench.report.live import LiveReport, Published
+
+    server: Any = None
+    if serve:
+        from workbench.report.server import LiveServer
+
         try:
-            once()
-        except InputError as exc:  # keep watching: the user is editing
-            for problem in exc.problems:
-                click.echo(f"error: {problem}", err=True)
-        except SimulationError as exc:
-            click.echo(f"error: run failed: {exc}", err=True)
-        files = load_spec(spec).input_files()
+            server = LiveServer(port).start()
+        except OSError as exc:
+            from workbench.errors import Problem
+
+            raise InputError(Problem("argument --port", "", f"cannot listen on 127.0.0.1:{port}: {exc.strerror or exc}"))
+        click.echo(f"serving {server.url} (Ctrl-C to stop)")
+
+    def told(page: Published) -> None:
+        if server is not None:
+            server.publish(page)
+        if page.kind == "report":
+            click.echo(f"report: {page.seconds:.2f} s after the change", err=True)
+        elif page.kind == "preview":
+            click.echo(f"preview: {page.seconds:.2f} s after the change ({len(page.pending)} part(s) still computing)", err=True)
+
+    live = LiveReport(spec, out, preview=serve, progress=lambda m: click.echo(m, err=True), publish=told)
+    try:
+        live.rebuild()
+        while True:
+            files = _inputs(spec)
+            click.echo(f"watching {len(files)} file(s); Ctrl-C to stop", err=True)
+            for _changes in watch_files(*{f.parent for f in files}, debounce=100, step=20,
+                                        watch_filter=lambda _c, p: Path(p).resolve() in files):
+                live.rebuild()
+                if _inputs(spec) != files:
+                    break      # the spec now names other files: watch those
+    finally:
+        if server is not None:
+            server.close()
+
+
+def _inputs(spec: Path) -> set[Path]:
+    """The files a rebuild reads (the spec alone while it does not load)."""
+    from workbench.errors import InputError
+    from workbench.report.spec import load_spec
+
+    try:
+        return {p.resolve() for p in load_spec(spec).input_files()}
+    except InputError:
+        return {spec.resolve()}
 
 
 def _default_spec() -> Path:

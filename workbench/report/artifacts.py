@@ -85,15 +85,39 @@ def unchanged(folder: Path, name: str) -> bool:
     return entry is not None and all(_verified(folder, f, entry["sha256"][f]) is not None for f in entry["files"])
 
 
-class Artifacts:
-    """Make-or-copy for the files of a report being written into ``folder``."""
+#: Draws handed to forked workers by index (a closure cannot be pickled; a forked child has them).
+_JOBS: list[Callable[[], list[str]]] = []
 
-    def __init__(self, folder: Path, previous: Path | None):
+
+def _run_job(index: int) -> list[str]:
+    return _JOBS[index]()
+
+
+def workers() -> int:
+    """Processes that draw figures at once: the machine's cores, at most 4 (figures are CPU-bound)."""
+    import os
+
+    return max(1, min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)))
+
+
+class Artifacts:
+    """Make-or-copy for the files of a report being written into ``folder``.
+
+    ``mode`` says what happens to an artifact that must be drawn and whose files are known in
+    advance (``make(..., files=[...])``, the figures): ``"now"`` draws it at once; ``"defer"``
+    queues it for :meth:`finish`, which draws the queue on :func:`workers` forked processes;
+    ``"skip"`` queues it and never draws it (the preview of ``--serve``: those figures are marked
+    as being redrawn). Artifacts whose files are read while the report is written (tables) are
+    always made at once."""
+
+    def __init__(self, folder: Path, previous: Path | None, mode: str = "now"):
         self.folder = folder
         self.previous = previous
+        self.mode = mode
         self.old = previous_keys(previous) if previous is not None else {}
         self.made: dict[str, dict[str, Any]] = {}
         self.reused: list[str] = []
+        self.pending: list[tuple[str, str, Callable[[], list[str]], list[str]]] = []
 
     @staticmethod
     def key(*parts: Any, code: str | None = None) -> str:
@@ -123,16 +147,48 @@ class Artifacts:
         self.made[name] = {"key": "", "files": list(files),
                            "sha256": {f: hashlib.sha256((self.folder / f).read_bytes()).hexdigest() for f in files}}
 
-    def make(self, name: str, key: str, draw: Callable[[], list[str]]) -> list[str]:
+    def make(self, name: str, key: str, draw: Callable[[], list[str]], files: list[str] | None = None) -> list[str]:
         """The files of artifact ``name``: copied from the previous report if it had ``key`` there
         and its files are unchanged, else written by ``draw()`` (which returns their paths
-        relative to the report)."""
+        relative to the report) — at once, or later (see the class docstring) when ``files``
+        names them in advance."""
         old = self.old.get(name)
         if old is not None and old["key"] == key and self._copy(old):
             self.reused.append(name)
-            files = list(old["files"])
+            made = list(old["files"])
+        elif files is not None and self.mode != "now":
+            self.pending.append((name, key, draw, list(files)))
+            return list(files)
         else:
-            files = list(draw())
+            made = list(draw())
+        self._record(name, key, made)
+        return made
+
+    def _record(self, name: str, key: str, files: list[str]) -> None:
         self.made[name] = {"key": key, "files": files,
                            "sha256": {f: hashlib.sha256((self.folder / f).read_bytes()).hexdigest() for f in files}}
-        return files
+
+    def finish(self, progress: Callable[[str], None] | None = None) -> None:
+        """Draw the queued artifacts: on forked worker processes where there are several and the
+        platform forks (Linux), else here, one after the other."""
+        import multiprocessing
+        import sys
+
+        global _JOBS
+        jobs, self.pending = self.pending, []
+        if not jobs:
+            return
+        n = min(workers(), len(jobs))
+        if progress:
+            progress(f"drawing {len(jobs)} figure(s) on {n} process(es)")
+        if n > 1 and sys.platform.startswith("linux"):
+            _JOBS = [draw for _, _, draw, _ in jobs]
+            try:
+                with multiprocessing.get_context("fork").Pool(n) as pool:
+                    made = pool.map(_run_job, range(len(jobs)), chunksize=1)
+            finally:
+                _JOBS = []
+        else:
+            made = [draw() for _, _, draw, _ in jobs]
+        for (name, key, _, files), got in zip(jobs, made):
+            self._record(name, key, list(got))

@@ -77,9 +77,12 @@ def _swap(tmp: Path, out: Path) -> None:
 
 
 def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: Any, steps_df: Any,
-                 progress: Callable[[str], None] | None, previous: Path | None = None) -> list[str]:
+                 progress: Callable[[str], None] | None, previous: Path | None = None, mode: str = "defer",
+                 banner: str = "", head: str = "") -> list[str]:
     """Write every file of the report into ``folder`` (reusing unchanged figures of the report in
-    ``previous``); returns their names."""
+    ``previous``; the figures to draw are drawn in parallel, see
+    :class:`~workbench.report.artifacts.Artifacts` for ``mode``); returns their names. ``banner``
+    (HTML) opens the page, ``head`` goes into its head."""
     from workbench.report import document
     from workbench.report.artifacts import Artifacts
     from workbench.results import write_csv
@@ -88,15 +91,19 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     write_csv(runs_df, folder / "runs.csv")
     if progress:
         progress("tables and figures")
-    art = Artifacts(folder, previous)
+    art = Artifacts(folder, previous, mode)
     art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
     widgets: list[Any] = []
     sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
     md = document.markdown_report(spec, planned, sections)
+    if mode != "skip":
+        art.finish(progress)
     write_text_atomic(folder / "report.md", plain(md, widgets))
-    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title, widgets))
+    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title, widgets,
+                                                                   head=head, banner=banner))
     write_text_atomic(folder / "manifest.json",
-                      json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": art.reused},
+                      json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": sorted(art.reused),
+                                  **({"artifacts_pending": sorted(n for n, _, _, _ in art.pending)} if art.pending else {})},
                                  indent=2, sort_keys=True, default=str) + "\n")
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
 

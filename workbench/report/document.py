@@ -192,23 +192,30 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
             lines.append(w.marker)
         if "errors" in rep.figures:
             files = art.make(f"errors_{name}", art.key("errors", all_keys, names),
-                             lambda: F.save(F.figure_errors(part, name, names), folder, f"errors_{name}"))
+                             lambda part=part, name=name: F.save(F.figure_errors(part, name, names), folder, f"errors_{name}"),
+                             F.saved(f"errors_{name}"))
             lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
             files = art.make(f"compute_time_{name}", art.key("compute_time", all_keys, names),
-                             lambda: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names), folder, f"compute_time_{name}"))
+                             lambda part=part, name=name, sc=sc: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names),
+                                                                        folder, f"compute_time_{name}"),
+                             F.saved(f"compute_time_{name}"))
             lines += _pngs(files, f"compute time on {name}")
         for r in mine:
             run = runs_of[r.label]
             shown = names[r.label]
             if "paths" in rep.figures:
                 files = art.make(f"path_{name}_{r.label}", art.key("path", r.key, shown),
-                                 lambda: F.save(F.figure_path(run, shown, name), folder, f"path_{name}_{r.label}"))
+                                 lambda run=run, shown=shown, name=name, r=r: F.save(F.figure_path(run, shown, name), folder,
+                                                                                     f"path_{name}_{r.label}"),
+                                 F.saved(f"path_{name}_{r.label}"))
                 lines += _pngs(files, f"path of {shown} on {name}")
             if "commands" in rep.figures:
                 files = art.make(f"commands_{name}_{r.label}", art.key("commands", r.key, shown),
-                                 lambda: F.save(F.figure_commands(run, shown, name, sc.robot.s_max, sc.robot.omega_max),
-                                                folder, f"commands_{name}_{r.label}"))
+                                 lambda run=run, shown=shown, name=name, r=r, sc=sc: F.save(
+                                     F.figure_commands(run, shown, name, sc.robot.s_max, sc.robot.omega_max),
+                                     folder, f"commands_{name}_{r.label}"),
+                                 F.saved(f"commands_{name}_{r.label}"))
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
@@ -276,12 +283,17 @@ img{max-width:100%;height:auto;display:block;margin:.5em 0;border:1px solid #eee
 p,li{overflow-wrap:anywhere}
 p:has(> img){display:inline-block;width:49%;margin:0 .5% 0 0;vertical-align:top}code{background:#f5f5f5;padding:0 .2em}
 h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
+.wb-pending{display:block;border:1px dashed #aaa;padding:2em 1em;margin:.5em 0;color:#555;text-align:center}
+.wb-banner{border:1px solid #c90;background:#fff8e6;padding:.5em 1em;margin:1em 0}
 @media (max-width:800px){body{margin:1em auto;padding:0 .6em}p:has(> img){display:block;width:100%;margin:0}}"""
 
 
-def html_report(md: str, folder: Path, title: str, widgets: list[Widget] | None = None, head: str = "") -> str:
+def html_report(md: str, folder: Path, title: str, widgets: list[Widget] | None = None, head: str = "",
+                banner: str = "") -> str:
     """Render the Markdown with markdown-it, embed every figure as a PNG data URI and every
-    widget (with its script, once) where its marker stands; ``head`` is added to the head."""
+    widget (with its script, once) where its marker stands; ``head`` is added to the head and
+    ``banner`` (HTML) opens the body. A figure whose file is not there (only in the preview of
+    ``--serve``, while it is redrawn) is shown as a line saying so."""
     from markdown_it import MarkdownIt
 
     renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
@@ -289,13 +301,15 @@ def html_report(md: str, folder: Path, title: str, widgets: list[Widget] | None 
 
     def embed(match: re.Match[str]) -> str:
         path = folder / html.unescape(match.group(1))
+        if not path.is_file():
+            return f'<span class="wb-pending">{html.escape(match.group(1))}: being redrawn</span>'
         data = base64.b64encode(path.read_bytes()).decode("ascii")
-        return f'src="data:image/png;base64,{data}"'
+        return f'<img src="data:image/png;base64,{data}"{match.group(2)}>'
 
-    body = re.sub(r'src="([^":]+\.png)"', embed, body)
+    body = re.sub(r'<img src="([^":]+\.png)"([^>]*)>', embed, body)
     body = re.sub(r"<h2>(.*?)</h2>",
                   lambda m: f'<h2 id="{_anchor(html.unescape(re.sub(r"<[^>]+>", "", m.group(1))))}">{m.group(1)}</h2>', body)
     body, scripts = embed_widgets(body, widgets or [])
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style>{head}</head><body>\n{body}\n{scripts}</body></html>\n")
+            f"<style>{_CSS}</style>{head}</head><body>\n{banner}{body}\n{scripts}</body></html>\n")

@@ -231,6 +231,17 @@ def figure_errors(steps: "pd.DataFrame", scenario: str, names: Mapping[str, str]
     return fig
 
 
+def saved(name: str, svg: bool = True) -> list[str]:
+    """The files :func:`save` writes for ``name``, relative to the report.
+
+    Examples
+    --------
+    >>> saved("errors_paper")
+    ['figures/errors_paper.png', 'figures/errors_paper.svg']
+    """
+    return [f"figures/{name}.png"] + ([f"figures/{name}.svg"] if svg else [])
+
+
 def save(fig: Figure, report: Any, name: str, svg: bool = True) -> list[str]:
     """Save ``fig`` as ``figures/name.png`` (and ``.svg``) under the report folder ``report``
     through :func:`workbench.report.audit.save_figure`; returns the paths relative to it."""
@@ -239,4 +250,4 @@ def save(fig: Figure, report: Any, name: str, svg: bool = True) -> list[str]:
     from workbench.report.audit import save_figure
 
     save_figure(fig, Path(report) / "figures" / f"{name}.png", svg=svg)
-    return [f"figures/{name}.png"] + ([f"figures/{name}.svg"] if svg else [])
+    return saved(name, svg)

@@ -284,7 +284,7 @@ def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[s
     rule-table (``control_surfaces``) figures of ``rb`` in a report, each its own artifact keyed by
     what it shows: editing one term redraws that variable's figure and the curves, not the rest."""
     from workbench.fuzzy.inspection import figure_data
-    from workbench.report.figures import save
+    from workbench.report.figures import save, saved
 
     data = figure_data(rb)
     if "membership" not in wanted:
@@ -296,5 +296,5 @@ def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[s
     files: list[str] = []
     for name, make, shows in figure_makers(data, units):
         key = art.key("fuzzy_figure", name, digest(shows))
-        files += art.make(f"fuzzy_{name}", key, lambda make=make, name=name: save(make(), folder, name))
+        files += art.make(f"fuzzy_{name}", key, lambda make=make, name=name: save(make(), folder, name), saved(name))
     return files

@@ -14,7 +14,7 @@ import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from workbench.controllers import Controller, ControllerContext, factory
 from workbench.files import sha256_file, sha256_text
@@ -73,10 +73,12 @@ class Plan:
     old_steps: "pd.DataFrame | None"
 
 
-def plan(spec: "LoadedSpec", out: Path) -> Plan:
+def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None) -> Plan:
     """Load every scenario, key every run, mark the runs the previous report in ``out`` already
-    holds, and build the controllers of all others — so every input problem surfaces before any
-    run starts. Reused runs need no controller: their key proves their inputs are unchanged."""
+    holds (or, given ``known``, the runs whose keys it holds: a warm process's own results; the
+    previous report is then not read), and build the controllers of all others — so every input
+    problem surfaces before any run starts. Reused runs need no controller: their key proves
+    their inputs are unchanged."""
     from workbench.errors import InputError, Problem, unknown_name
 
     problems: list[Problem] = []
@@ -95,8 +97,8 @@ def plan(spec: "LoadedSpec", out: Path) -> Plan:
             problems.append(Problem(str(spec.path), f"verdict.scenarios[{i}]", unknown_name("scenario", name, names)))
     if problems:
         raise InputError(problems)
-    old_runs, old_steps = previous_runs(out)
-    reusable: dict[str, str] = {}
+    old_runs, old_steps = previous_runs(out) if known is None else (None, None)
+    reusable: dict[str, Any] = dict(known or {})
     if old_runs is not None and old_steps is not None and "cache_key" in old_runs.columns:
         ok = old_runs[old_runs["status"].astype(str) == "ok"]
         reusable = dict(zip(ok["cache_key"].astype(str), ok["run_id"].astype(str)))
@@ -141,8 +143,12 @@ def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | Non
         return None, None
 
 
-def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
-    """Copy reused runs from the previous report and simulate the rest; returns (runs, steps)."""
+def execute(p: Plan, progress: Callable[[str], None] | None = None,
+            cache: "dict[str, tuple[pd.DataFrame, pd.DataFrame]] | None" = None,
+            skip: "Callable[[PlannedRun], bool] | None" = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """Copy reused runs from the previous report (or from ``cache``: run key → its rows of runs and
+    steps, which every computed run is added to) and simulate the rest, except the runs ``skip``
+    says to leave out (they are left out of the result); returns (runs, steps)."""
     from workbench.report.keys import run_code
     from workbench.results import runs_frame, steps_frame
 
@@ -150,7 +156,16 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
     ids = {}
     if p.old_runs is not None:
         ids = dict(zip(p.old_runs["cache_key"].astype(str), p.old_runs["run_id"].astype(str)))
+    done = []
     for i, r in enumerate(p.runs, 1):
+        if cache is not None and r.key in cache:
+            run_frames.append(cache[r.key][0].assign(controller=r.label))
+            step_frames.append(cache[r.key][1].assign(controller=r.label))
+            done.append(r)
+            continue
+        if skip is not None and skip(r):
+            continue
+        done.append(r)
         if r.reused and p.old_runs is not None and p.old_steps is not None:
             old_id = ids[r.key]
             run_frames.append(p.old_runs[p.old_runs["run_id"].astype(str) == old_id].assign(controller=r.label))
@@ -166,9 +181,11 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
         r.result = res
         run_frames.append(runs_frame([res]))
         step_frames.append(steps_frame([res]))
+        if cache is not None:
+            cache[r.key] = (run_frames[-1], step_frames[-1])
     runs_df = _concat(run_frames)
     steps_df = _concat(step_frames)
-    runs_df["reused"] = [r.reused for r in p.runs]
+    runs_df["reused"] = [r.reused for r in done]
     return runs_df, steps_df
 
 

@@ -1,0 +1,220 @@
+"""A warm report builder for ``workbench report --watch`` and ``--serve``: one process that keeps
+what it computed between edits and rebuilds only what an edit changed.
+
+What it keeps: every run it has simulated or read (its rows of ``runs.csv`` and ``steps.csv``, by
+run key; seeded from the report on disk), the built fuzzy engines and their tables (by rule-base
+content, :mod:`workbench.fuzzy.engines`), the imported libraries, and how long each run took.
+
+On each edit (:meth:`LiveReport.rebuild`):
+
+1. the spec and its files are loaded and every run keyed (:func:`workbench.report.runs.plan`); an
+   input error is published as an error page naming each problem as the terminal does, and
+   nothing on disk changes;
+2. with ``preview`` (``--serve``), when some run must be recomputed, the runs that are quick by
+   their last cost (under :data:`SLOW_S`) are simulated and a *preview* page is published at once:
+   the report of the runs that are ready, with the figures that did not change, each figure being
+   redrawn marked as such, the start-pose study and stability analysis left for the complete build,
+   and a banner saying what is still to come. The preview exists only in memory (served, never
+   written as the report);
+3. the remaining runs are simulated and the complete report is written as ``workbench report``
+   writes it (staging folder, figures drawn on several processes, swapped into place) and
+   published. It equals the report a cold build makes (tested).
+
+The process refuses to build once the workbench's own code changed under it (an edit of the
+package while it runs): its modules in memory would no longer be the ones the keys name.
+"""
+
+from __future__ import annotations
+
+import html
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+#: A run whose last computation took longer than this [s] waits for the complete build.
+SLOW_S = 0.25
+
+
+@dataclass
+class Published:
+    """One page: a preview, a complete report, or an error."""
+
+    version: int
+    kind: str                       # "preview", "report" or "error"
+    html: str
+    seconds: float                  # from the start of the rebuild to this page
+    pending: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+
+
+class LiveReport:
+    """The warm builder of one report spec (see the module docstring)."""
+
+    def __init__(self, spec_path: str | Path, out: str | Path | None = None, preview: bool = False,
+                 progress: Callable[[str], None] | None = None,
+                 publish: Callable[[Published], None] | None = None):
+        from workbench.report.keys import report_code, run_code
+
+        self.spec_path = Path(spec_path)
+        self.out_arg = Path(out) if out is not None else None
+        self.out: Path | None = None
+        self.preview = preview
+        self.progress = progress
+        self.publish = publish
+        self.cache: dict[str, tuple[pd.DataFrame, pd.DataFrame]] = {}
+        self.cost: dict[tuple[str, str], float] = {}
+        self.version = 0
+        self.last: Published | None = None
+        self._code = (run_code(), report_code())
+
+    # -- what the process keeps ----------------------------------------------------------------
+    def _remember(self, runs: "pd.DataFrame", steps: "pd.DataFrame") -> None:
+        """Add the runs of a report (frames) to the cache, by key, and their costs."""
+        if "cache_key" not in runs.columns:
+            return
+        for (scenario, label), part in steps.groupby([steps["scenario"].astype(str), steps["controller"].astype(str)],
+                                                     sort=False, observed=True):
+            row = runs[(runs["scenario"].astype(str) == scenario) & (runs["controller"].astype(str) == label)]
+            if len(row) != 1 or str(row["status"].iloc[0]) != "ok":
+                continue
+            self.cache[str(row["cache_key"].iloc[0])] = (row.drop(columns=["reused"], errors="ignore"), part)
+            self.cost[(label, scenario)] = float(part["compute_time_s"].sum()) if "compute_time_s" in part else 0.0
+
+    def _seed(self, out: Path) -> None:
+        """Start from the report already on disk (its runs, if its files are what it wrote)."""
+        from workbench.report.runs import previous_runs
+
+        runs, steps = previous_runs(out)
+        if runs is not None and steps is not None:
+            self._remember(runs, steps)
+
+    def _slow(self, r: Any) -> bool:
+        return r.key not in self.cache and self.cost.get((r.label, r.scenario.name), 0.0) > SLOW_S
+
+    # -- one edit ------------------------------------------------------------------------------
+    def rebuild(self) -> Published:
+        """Rebuild after an edit (see the module docstring); returns the last page published."""
+        from workbench.errors import InputError, SimulationError
+        from workbench.report.keys import report_code, run_code
+
+        t0 = time.perf_counter()
+        if (run_code(), report_code()) != self._code:
+            return self._error(t0, ["the workbench's own code changed since this process started; restart "
+                                    "`workbench report --serve` (or --watch) to build with it"])
+        try:
+            return self._build(t0)
+        except InputError as exc:
+            return self._error(t0, [str(p) for p in exc.problems])
+        except SimulationError as exc:
+            return self._error(t0, [f"run failed: {exc}"])
+
+    def _build(self, t0: float) -> Published:
+        from workbench.outputs import checked_out
+        from workbench.report import runs as R
+        from workbench.report.spec import load_spec
+
+        spec = load_spec(self.spec_path)
+        out = checked_out("report", spec.name, self.out_arg)
+        if self.out != out:
+            self.out = out
+            self._seed(out)
+        p = R.plan(spec, out, known=self.cache)
+        fresh = [r for r in p.runs if r.key not in self.cache]
+        if self.preview and fresh:
+            self._preview(t0, spec, p, out)
+        runs_df, steps_df = R.execute(p, self.progress, self.cache)
+        self._costs(p)
+        from workbench.report.artifacts import staging
+        from workbench.report.build import _swap, write_report
+
+        tmp = staging(out)
+        try:
+            write_report(tmp, spec, p.runs, runs_df, steps_df, self.progress, out if out.is_dir() else None)
+            _swap(tmp, out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        page = (out / "report.html").read_text(encoding="utf-8")
+        return self._publish(Published(self.version + 1, "report", page, time.perf_counter() - t0))
+
+    def _costs(self, p: Any) -> None:
+        for r in p.runs:
+            got = self.cache.get(r.key)
+            if got is not None and "compute_time_s" in got[1]:
+                self.cost[(r.label, r.scenario.name)] = float(got[1]["compute_time_s"].sum())
+
+    def _preview(self, t0: float, spec: Any, p: Any, out: Path) -> None:
+        """Publish the page of the runs that are quick to get, before the complete build."""
+        from workbench.report import runs as R
+        from workbench.report.artifacts import staging
+        from workbench.report.build import write_report
+
+        runs_df, steps_df = R.execute(p, self.progress, self.cache, skip=self._slow)
+        ready = [r for r in p.runs if r.key in self.cache]
+        waiting = [f"{r.label} on {r.scenario.name}" for r in p.runs if r.key not in self.cache]
+        later = [f for f in ("start_poses", "stability") if f in spec.spec.report.figures]
+        shown = _with_figures(spec, [f for f in spec.spec.report.figures if f not in later])
+        tmp = staging(out)
+        try:
+            banner = _banner(waiting, later)
+            write_report(tmp, shown, ready, runs_df, steps_df, None, out if out.is_dir() else None,
+                         mode="skip", banner=banner)
+            page = (tmp / "report.html").read_text(encoding="utf-8")
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        self._publish(Published(self.version + 1, "preview", page, time.perf_counter() - t0, waiting + later))
+
+    def _error(self, t0: float, problems: list[str]) -> Published:
+        for line in problems:
+            if self.progress:
+                self.progress(f"error: {line}")
+        return self._publish(Published(self.version + 1, "error", error_page(self.spec_path, problems),
+                                       time.perf_counter() - t0, problems=problems))
+
+    def _publish(self, page: Published) -> Published:
+        self.version = page.version
+        self.last = page
+        if self.publish is not None:
+            self.publish(page)
+        return page
+
+
+def _with_figures(spec: Any, figures: list[str]) -> Any:
+    """A copy of the loaded spec asking for only ``figures``."""
+    import copy
+
+    shown = copy.copy(spec)
+    report = spec.spec.report.model_copy(update={"figures": figures})
+    shown.spec = spec.spec.model_copy(update={"report": report})
+    return shown
+
+
+def _banner(waiting: list[str], later: list[str]) -> str:
+    parts = []
+    if waiting:
+        parts.append("runs still computing: " + ", ".join(html.escape(w) for w in waiting) + " (left out of the tables below)")
+    if later:
+        parts.append("still computing: " + ", ".join({"start_poses": "the start-pose study",
+                                                      "stability": "the stability analysis"}[f] for f in later))
+    parts.append("figures marked \"being redrawn\" follow")
+    return ('<div class="wb-banner" id="wb-preview"><b>Updating after your edit</b>: this is a preview of the runs '
+            "that are ready; " + "; ".join(parts) + ". The page reloads by itself when the report is complete.</div>\n")
+
+
+def error_page(spec_path: Path, problems: list[str]) -> str:
+    """The page shown instead of the report while an edited file has errors: each problem located
+    (file: key: message), as ``workbench report`` prints it."""
+    lines = "\n".join(html.escape(f"error: {p}") for p in problems)
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>report: error</title>"
+            "<style>body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}"
+            ".wb-error{border:2px solid #b00;background:#fff4f4;padding:.6em 1em;white-space:pre-wrap;font-family:monospace}"
+            "</style></head><body>\n"
+            f"<h1>The report of <code>{html.escape(str(spec_path))}</code> could not be rebuilt</h1>\n"
+            f'<pre class="wb-error" id="wb-error">{lines}</pre>\n'
+            "<p>Fix the file and save it: this page reloads by itself. The report on disk is the last one that "
+            "was built without errors.</p>\n</body></html>\n")

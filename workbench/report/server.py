@@ -1,0 +1,129 @@
+"""The local web server of ``workbench report --serve``: the current page on ``/`` and, on
+``/events``, a server-sent event each time a new page is published, so the open page reloads itself
+(``static/live.js``). It listens on 127.0.0.1 only, serves nothing but those pages, and is
+standard library only (``http.server`` on threads).
+
+Routes: ``/`` (and ``/report.html``) the page, with the live script added; ``/events`` the event
+stream (``data: {"version": n, "kind": …}`` per page, a comment every 15 s to keep it open);
+``/status`` the current page's version, kind, pending parts and build time as JSON.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import Any
+
+from workbench.report.widgets import asset
+
+WAITING = ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>report: building</title></head>"
+           "<body><p>The first build is running; this page shows the report as soon as it is there.</p></body></html>\n")
+
+
+class LiveServer:
+    """Serve the published pages of a :class:`~workbench.report.live.LiveReport` on localhost."""
+
+    def __init__(self, port: int = 8017, host: str = "127.0.0.1"):
+        self._cond = threading.Condition()
+        self.page: Any = None
+        self.version = 0
+        self.closed = False
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, format: str, *args: Any) -> None:   # quiet: the terminal shows builds
+                return
+
+            def do_GET(self) -> None:
+                path = self.path.split("?", 1)[0]
+                if path in ("/", "/report.html", "/index.html"):
+                    self._send(200, "text/html; charset=utf-8", server.html().encode("utf-8"))
+                elif path == "/events":
+                    server.stream(self)
+                elif path == "/status":
+                    self._send(200, "application/json", json.dumps(server.status()).encode("utf-8"))
+                else:
+                    self._send(404, "text/plain; charset=utf-8", b"not found\n")
+
+            def _send(self, code: int, kind: str, body: bytes) -> None:
+                self.send_response(code)
+                self.send_header("Content-Type", kind)
+                self.send_header("Content-Length", str(len(body)))
+                self.send_header("Cache-Control", "no-store")
+                self.end_headers()
+                self.wfile.write(body)
+
+        self.httpd = ThreadingHTTPServer((host, port), Handler)
+        self.httpd.daemon_threads = True
+        self.thread = threading.Thread(target=self.httpd.serve_forever, name="workbench-serve", daemon=True)
+
+    @property
+    def url(self) -> str:
+        host, port = self.httpd.server_address[:2]
+        return f"http://{host}:{port}/"
+
+    def start(self) -> "LiveServer":
+        self.thread.start()
+        return self
+
+    def close(self) -> None:
+        with self._cond:
+            self.closed = True
+            self._cond.notify_all()
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+    def publish(self, page: Any) -> None:
+        """Make ``page`` (a :class:`~workbench.report.live.Published`) the current one and tell
+        every open page."""
+        with self._cond:
+            self.page = page
+            self.version = page.version
+            self._cond.notify_all()
+
+    def status(self) -> dict[str, Any]:
+        p = self.page
+        if p is None:
+            return {"version": 0, "kind": "building", "pending": [], "seconds": None}
+        return {"version": p.version, "kind": p.kind, "pending": p.pending, "seconds": p.seconds, "problems": p.problems}
+
+    def html(self) -> str:
+        """The current page with the live script added."""
+        p = self.page
+        text = WAITING if p is None else p.html
+        version, kind = (0, "building") if p is None else (p.version, p.kind)
+        script = (f"<style>.wb-live{{position:fixed;right:.6em;bottom:.6em;background:#222;color:#fff;font-size:.8em;"
+                  f"padding:.3em .6em;border-radius:3px;opacity:.85;z-index:10}}</style>"
+                  f"<script>window.wbLive = {json.dumps({'version': version, 'kind': kind})};</script>"
+                  f"<script>{asset('live.js')}</script>")
+        at = text.rfind("</body>")
+        return text[:at] + script + text[at:] if at >= 0 else text + script
+
+    def stream(self, handler: BaseHTTPRequestHandler) -> None:
+        """Server-sent events: one per published page after the version the page has."""
+        query = handler.path.partition("?")[2]
+        seen = 0
+        for part in query.split("&"):
+            if part.startswith("since=") and part[6:].isdigit():
+                seen = int(part[6:])
+        handler.send_response(200)
+        handler.send_header("Content-Type", "text/event-stream")
+        handler.send_header("Cache-Control", "no-store")
+        handler.end_headers()
+        try:
+            while True:
+                with self._cond:
+                    if self.version == seen and not self.closed:
+                        self._cond.wait(15.0)
+                    closed, version, page = self.closed, self.version, self.page
+                if closed:
+                    return
+                if version != seen and page is not None:
+                    seen = version
+                    handler.wfile.write(f"data: {json.dumps({'version': version, 'kind': page.kind})}\n\n".encode())
+                else:
+                    handler.wfile.write(b": waiting\n\n")
+                handler.wfile.flush()
+        except (BrokenPipeError, ConnectionResetError):
+            return
