@@ -102,3 +102,6 @@ def _default_spec() -> Path:
     if not shipped.is_file():
         raise InputError(Problem("argument SPEC", "", f"no SPEC given and neither ./{DEFAULT_SPEC} nor {shipped} exists"))
     return shipped
+
+
+from workbench.cli import animate as _animate  # noqa: E402,F401  (``workbench animate`` registers itself)

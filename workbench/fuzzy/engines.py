@@ -32,6 +32,29 @@ ENGINES: dict[str, str] = {
 }
 #: fast engines built in this process, by rule-base content (at most 64 kept).
 _FAST: dict[str, Any] = {}
+#: lookup tables built in this process, by the content of the one-output system they tabulate
+#: (at most 256 kept): an edit of one output's term rebuilds that output's table only.
+_TABLES: dict[str, Any] = {}
+
+
+def _system_key(system: Any, refinement: int) -> str:
+    """Digest of everything a table of ``system`` depends on (its arrays, names, rules, operators)."""
+    import dataclasses
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256(str(refinement).encode())
+    for f in dataclasses.fields(system):
+        value = getattr(system, f.name)
+        for part in (value if isinstance(value, tuple) else (value,)):
+            if isinstance(part, np.ndarray):
+                h.update(f"{part.dtype}{part.shape}".encode())
+                h.update(np.ascontiguousarray(part).tobytes())
+            else:
+                h.update(repr(getattr(part, "__name__", part)).encode())
+        h.update(b"|")
+    return h.hexdigest()
 
 
 def _exact(rb: RuleBase, source: str) -> Any:
@@ -58,7 +81,14 @@ def _fast(rb: RuleBase, source: str) -> Any:
         systems = compile_systems(rb)
         tables = cache.load(rb, systems)
         if tables is None:
-            tables = [build_table(s, rb.inference.lookup_refinement) for s in systems]
+            tables = []
+            for s in systems:
+                k = _system_key(s, rb.inference.lookup_refinement)
+                if k not in _TABLES:
+                    if len(_TABLES) >= 256:
+                        _TABLES.pop(next(iter(_TABLES)))
+                    _TABLES[k] = build_table(s, rb.inference.lookup_refinement)
+                tables.append(_TABLES[k])
             cache.store(rb, tables)
         _FAST[key] = FastEngine(rb, tables)
     return _FAST[key]

@@ -87,12 +87,13 @@ def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     from workbench.report.artifacts import Artifacts
     from workbench.results import write_csv
 
-    write_csv(steps_df, folder / "steps.csv")
-    write_csv(runs_df, folder / "runs.csv")
+    art = Artifacts(folder, previous, mode)
+    if mode != "skip":     # a preview is never a report on disk: its runs need no files
+        write_csv(steps_df, folder / "steps.csv")
+        write_csv(runs_df, folder / "runs.csv")
+        art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
     if progress:
         progress("tables and figures")
-    art = Artifacts(folder, previous, mode)
-    art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
     widgets: list[Any] = []
     sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
     md = document.markdown_report(spec, planned, sections)

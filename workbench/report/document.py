@@ -37,8 +37,20 @@ def cusp_times(loaded: Any, below: float = 0.01) -> list[float]:
 
     ref = loaded.reference()
     n = loaded.scenario.n_steps
-    v = np.abs(np.asarray(ref.v, dtype=float))[:n]
-    t = np.asarray(ref.t, dtype=float)[:n]
+    return cusps(np.asarray(ref.t, dtype=float)[:n], np.asarray(ref.v, dtype=float)[:n], below)
+
+
+def cusps(t: Any, v: Any, below: float = 0.01) -> list[float]:
+    """Times [s] of the local minima of |v| below ``below`` [m/s] in the samples ``t``, ``v``.
+
+    Examples
+    --------
+    >>> cusps([0.0, 1.0, 2.0, 3.0], [0.5, 0.001, 0.4, 0.5])
+    [1.0]
+    """
+    import numpy as np
+
+    v = np.abs(np.asarray(v, dtype=float))
     k = [i for i in range(1, len(v) - 1) if v[i] < below and v[i] <= v[i - 1] and v[i] <= v[i + 1]]
     return [float(t[i]) for i in k]
 

@@ -32,6 +32,7 @@ RUN_ROOTS = ("workbench.simulate", "workbench.scenario", "workbench.controllers"
 
 _TARGET = re.compile(r"^(workbench(?:\.[A-Za-z_]\w*)+)(?::[A-Za-z_]\w*)?$")
 _parsed: dict[Path, tuple[tuple[int, int], frozenset[str]]] = {}
+_prints: dict[tuple[tuple[str, ...], Path], tuple[tuple[tuple[Path, int, int], ...], str]] = {}
 
 
 def _root() -> Path:
@@ -106,15 +107,36 @@ def closure(roots: Iterable[str], root: Path | None = None) -> list[Path]:
     return sorted(set(seen.values()))
 
 
+def _marks(paths: Iterable[Path]) -> tuple[tuple[Path, int, int], ...]:
+    out = []
+    for p in paths:
+        try:
+            st = p.stat()
+        except OSError:
+            return ()
+        out.append((p, st.st_size, st.st_mtime_ns))
+    return tuple(out)
+
+
 def fingerprint(roots: Iterable[str], root: Path | None = None) -> str:
-    """First 16 hex digits of the SHA-256 over the paths and bytes of :func:`closure` ``(roots)``."""
+    """First 16 hex digits of the SHA-256 over the paths and bytes of :func:`closure` ``(roots)``.
+
+    Remembered per process while no file of the closure changed size or modification time (an
+    edit that adds an import changes the file that has it, so the closure is walked again)."""
     root = root or _root()
+    roots = tuple(roots)
+    hit = _prints.get((roots, root))
+    if hit is not None and hit[0] and _marks(p for p, _, _ in hit[0]) == hit[0]:
+        return hit[1]
+    files = closure(roots, root)
     digest = hashlib.sha256()
-    for path in closure(roots, root):
+    for path in files:
         digest.update(str(path.relative_to(root)).encode())
         digest.update(b"\0")
         digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+    value = digest.hexdigest()[:16]
+    _prints[(roots, root)] = (_marks(files), value)
+    return value
 
 
 def run_code() -> str:

@@ -123,10 +123,21 @@ class LiveReport:
         if self.out != out:
             self.out = out
             self._seed(out)
-        p = R.plan(spec, out, known=self.cache)
+        p = R.plan(spec, out, known=self.cache, defer=self._slow if self.preview else None)
         fresh = [r for r in p.runs if r.key not in self.cache]
         if self.preview and fresh:
             self._preview(t0, spec, p, out)
+        from workbench.errors import InputError
+
+        problems = []
+        for r in p.runs:
+            if r.key not in self.cache:
+                try:
+                    R.build(r, spec)      # the slow runs' controllers, built after the preview
+                except InputError as exc:
+                    problems.extend(exc.problems)
+        if problems:
+            raise InputError(list(dict.fromkeys(problems)))
         runs_df, steps_df = R.execute(p, self.progress, self.cache)
         self._costs(p)
         from workbench.report.artifacts import staging

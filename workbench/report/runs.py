@@ -73,12 +73,13 @@ class Plan:
     old_steps: "pd.DataFrame | None"
 
 
-def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None) -> Plan:
+def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None,
+         defer: "Callable[[PlannedRun], bool] | None" = None) -> Plan:
     """Load every scenario, key every run, mark the runs the previous report in ``out`` already
     holds (or, given ``known``, the runs whose keys it holds: a warm process's own results; the
     previous report is then not read), and build the controllers of all others — so every input
-    problem surfaces before any run starts. Reused runs need no controller: their key proves
-    their inputs are unchanged."""
+    problem surfaces before any run starts (except the runs ``defer`` names: they are built when
+    they run). Reused runs need no controller: their key proves their inputs are unchanged."""
     from workbench.errors import InputError, Problem, unknown_name
 
     problems: list[Problem] = []
@@ -108,7 +109,7 @@ def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None
             options = spec.options(c)
             r = PlannedRun(loaded, c, c.name, options, run_key(loaded, c.type, options))
             r.reused = r.key in reusable
-            if not r.reused:
+            if not r.reused and not (defer is not None and defer(r)):
                 try:
                     build(r, spec)
                 except InputError as exc:
@@ -194,5 +195,5 @@ def _concat(frames: list["pd.DataFrame"]) -> "pd.DataFrame":
 
     from workbench.results import apply_dtypes
 
-    plain = [f.astype({c: str for c in ("run_id", "controller", "scenario") if c in f.columns}) for f in frames]
-    return apply_dtypes(pd.concat(plain, ignore_index=True))
+    whole = pd.concat(frames, ignore_index=True)       # one cast after the concat: a copy per frame costs more
+    return apply_dtypes(whole.astype({c: str for c in ("run_id", "controller", "scenario") if c in whole.columns}))
