@@ -41,6 +41,8 @@ class LiveServer:
                     self._send(200, "text/html; charset=utf-8", server.html().encode("utf-8"))
                 elif path == "/events":
                     server.stream(self)
+                elif path == "/favicon.ico":
+                    self._send(204, "image/x-icon", b"")
                 elif path == "/status":
                     self._send(200, "application/json", json.dumps(server.status()).encode("utf-8"))
                 else:
