@@ -225,3 +225,31 @@ def test_report_page_has_a_viewer_per_rule_base(tmp_path):
         assert not page.errors, page.errors
     assert n >= 4
     assert all(u.startswith(("file:", "data:")) for u in requests), requests
+
+
+def test_grading_feedback_page_has_the_students_rule_base_viewer(tmp_path):
+    """Each valid submission's feedback.html has the viewer of the rule base handed in, working in
+    the page and giving what `workbench eval` gives for that file; an empty submission has none."""
+    from workbench.fuzzy.io import load
+
+    (tmp_path / "class").mkdir()
+    (tmp_path / "class" / "empty.toml").write_text("")
+    solution = ROOT / "exercises" / "range_lag" / "teacher" / "solution.toml"
+    res = run_cli("grade", "tests/data/grade", str(solution), str(tmp_path / "class"), "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    pages = {p.parent.name: p for p in (tmp_path / "out" / "submissions").glob("*/feedback.html")}
+    good = [p for name, p in pages.items() if "solution" in name][0]
+    empty = [p for name, p in pages.items() if "empty" in name][0]
+    assert 'class="wb-viewer"' in good.read_text() and 'class="wb-viewer"' not in empty.read_text()
+    assert "@@widget" not in (good.parent / "feedback.md").read_text()
+    fs = load(solution)
+    x = {n: 0.3 * v.universe[0] + 0.7 * v.universe[1] for n, v in fs.inputs.items()}
+    with browser_page() as page:
+        page.goto(good.as_uri())
+        got = page.evaluate("""(x) => { const v = document.querySelector('.wb-viewer').wbViewer;
+            for (const k in x) v.set(k, x[k]); return v.state().outputs; }""", x)
+        assert not page.errors, page.errors
+    want = fs.evaluate(x)
+    for name, out in got.items():
+        span = float(fs.outputs[name].universe[1] - fs.outputs[name].universe[0])
+        assert out["exact"] == pytest.approx(float(want[name]), abs=1e-9 * span)

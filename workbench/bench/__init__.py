@@ -36,6 +36,7 @@ SUITES: dict[str, str] = {
     "fuzzy": "workbench.bench.fuzzy:suite",
     "mpc": "workbench.bench.mpc:suite",
     "report": "workbench.bench.report:suite",
+    "live": "workbench.bench.report:live_suite",
     "sweep": "workbench.bench.sweep:suite",
     "grade": "workbench.bench.grade:suite",
 }

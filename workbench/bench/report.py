@@ -11,6 +11,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from workbench.bench import Figure
 
@@ -41,3 +42,128 @@ def suite(quick: bool) -> list[Figure]:
         Figure("report_rerun_after_rule_edit", warm_s, "s", "<= 5 s, only affected runs", warm_s <= 5.0 and only_affected,
                f"{len(warm.computed)} recomputed ({', '.join(warm.computed)}), {len(warm.reused)} reused"),
     ]
+
+
+def live_suite(quick: bool) -> list[Figure]:
+    """The live loop of ``workbench report --serve`` on the default spec, end to end: a one-term edit
+    of ``rulebases/paper.toml`` (output v, term S, peak moved) → the page in headless Chromium
+    reloaded with the edited term (the preview, then the complete report), and the warm process's
+    own rebuild times for the same edits. Medians over repeats (1 with ``quick``, else 3)."""
+    import json
+    import os
+    import re
+    import statistics
+    import subprocess
+    import sys
+    import urllib.request
+
+    repeats = 1 if quick else 3
+    with tempfile.TemporaryDirectory(prefix="wb-bench-live-") as tmp:
+        base = Path(tmp)
+        for folder in ("scenarios", "rulebases", "settings", "reports"):
+            if (ROOT / folder).is_dir():
+                shutil.copytree(ROOT / folder, base / folder, ignore=shutil.ignore_patterns("*/", "paper"))
+        log = base / "serve.log"
+        env = dict(os.environ, PYTHONWARNINGS="ignore")
+        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", "reports/paper.toml", "--out", "out",
+                                 "--serve", "--port", "0"], cwd=base, env=env, stdout=open(log, "w"),
+                                stderr=subprocess.STDOUT, text=True)
+        try:
+            url = _wait_url(log, proc)
+            status = lambda: json.loads(urllib.request.urlopen(url + "status", timeout=10).read())  # noqa: E731
+            while status()["kind"] != "report":
+                time.sleep(0.2)
+            rb = base / "rulebases" / "paper.toml"
+            pattern = re.compile(r'(terms\.S = \{ shape = "trimf", params = \[0\.05, )([0-9.]+)(, 0\.25\] \})')
+            page_preview, page_full, built_preview, built_full = [], [], [], []
+            with _browser() as page:
+                if page is None:
+                    return [Figure("report_edit_to_reloaded_page", float("nan"), "s", "<= 1 s", None,
+                                   "not measured: chromium or playwright missing")]
+                page.goto(url)
+                for i in range(repeats):
+                    v0 = page.evaluate("window.wbLive.version")
+                    n0 = len(_preview_lines(log))
+                    peak = f"{0.151 + 0.003 * i:.3f}"
+                    text = rb.read_text(encoding="utf-8")
+                    t0 = time.perf_counter()
+                    rb.write_text(pattern.sub(lambda m: m.group(1) + peak + m.group(3), text), encoding="utf-8")
+                    seen: dict[str, float] = {}
+                    while "report" not in seen and time.perf_counter() - t0 < 600:
+                        try:
+                            got = page.evaluate("document.readyState === 'complete' && window.wbLive && [window.wbLive.version,"
+                                                " window.wbLive.kind, document.querySelector('.wb-viewer').wbViewer.model"
+                                                ".D.outputs[0].terms[2].params[1]]")
+                        except Exception:            # reloading
+                            got = None
+                        if got and got[0] > v0 and f"{got[2]:.3f}" == peak and got[1] not in seen:
+                            seen[got[1]] = time.perf_counter() - t0
+                        time.sleep(0.005)
+                    st = status()
+                    page_full.append(seen.get("report", float("nan")))
+                    built_full.append(float(st["seconds"]))
+                    if "preview" in seen:
+                        page_preview.append(seen["preview"])
+                    lines = _preview_lines(log)
+                    if len(lines) > n0:
+                        built_preview.append(lines[-1])
+        finally:
+            proc.terminate()
+            proc.wait(timeout=60)
+    med = statistics.median
+    note = f"median of {repeats}; one-term edit of rulebases/paper.toml (v: S), default spec, this machine's load"
+    out = [Figure("report_edit_to_reloaded_page", med(page_preview) if page_preview else float("nan"), "s", "<= 1 s",
+                  bool(page_preview) and med(page_preview) <= 1.0,
+                  f"{note}; the preview page (quick runs, unchanged figures) reloaded in Chromium"),
+           Figure("report_edit_to_complete_page", med(page_full), "s", "", None,
+                  f"{note}; the complete report reloaded in Chromium"),
+           Figure("report_rerun_after_term_edit", med(built_full), "s", "<= 1 s", med(built_full) <= 1.0,
+                  f"{note}; warm process, from the change seen to the complete report on disk")]
+    if built_preview:
+        out.append(Figure("report_preview_after_term_edit", med(built_preview), "s", "<= 1 s", med(built_preview) <= 1.0,
+                          f"{note}; warm process, from the change seen to the preview published"))
+    return out
+
+
+def _wait_url(log: Path, proc: "Any") -> str:
+    t0 = time.time()
+    while time.time() - t0 < 900:
+        for line in (log.read_text() if log.exists() else "").splitlines():
+            if line.startswith("serving http://"):
+                return line.split()[1]
+        if proc.poll() is not None:
+            raise RuntimeError(log.read_text())
+        time.sleep(0.1)
+    raise RuntimeError("workbench report --serve did not start")
+
+
+def _preview_lines(log: Path) -> list[float]:
+    """The warm process's preview times so far (its log lines 'preview: X s after the change')."""
+    return [float(line.split()[1]) for line in log.read_text().splitlines() if line.startswith("preview: ")]
+
+
+class _browser:
+    """Headless Chromium (Debian's) page, or None when chromium or Playwright is missing."""
+
+    def __enter__(self) -> "Any":
+        import shutil as sh
+
+        path = sh.which("chromium") or "/usr/bin/chromium"
+        try:
+            from playwright.sync_api import sync_playwright
+        except ImportError:
+            self.pw = None
+            return None
+        if not Path(path).exists():
+            self.pw = None
+            return None
+        self.pw = sync_playwright().start()
+        self.b = self.pw.chromium.launch(executable_path=path, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+            "--disable-sync", "--no-first-run"])
+        return self.b.new_page(viewport={"width": 1300, "height": 900})
+
+    def __exit__(self, *exc: "Any") -> None:
+        if self.pw is not None:
+            self.b.close()
+            self.pw.stop()

@@ -193,6 +193,8 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
     """Stage every output of a graded class in ``output`` (with ``teacher``, also the teacher-only
     ``teacher/values.csv``); :meth:`GradeOutput.commit` then puts them in place together."""
     from workbench.report.document import html_report
+    from workbench.report.viewer import viewer_section
+    from workbench.report.widgets import plain
 
     ex = result.exercise
     where = folders(result)
@@ -209,8 +211,10 @@ def write_all(result: Any, output: GradeOutput, figures: bool = True, teacher: b
                 output.put(f"{folder}/{png}", path_png(run["columns"], g.submission.id, name))
                 drawn.append((name, png))
         md = feedback_markdown(g, ex, drawn)
-        output.put(f"{folder}/feedback.md", md)
-        output.put(f"{folder}/feedback.html", html_report(md, output.stage / folder, f"Feedback: {g.submission.id}"))
+        extra, widgets = viewer_section(g.submission.rulebase if g.submission.valid else None, "Your rule base, interactive")
+        output.put(f"{folder}/feedback.md", md + plain(extra, widgets))
+        output.put(f"{folder}/feedback.html", html_report(md + extra, output.stage / folder, f"Feedback: {g.submission.id}",
+                                                          widgets))
         output.put(f"{folder}/feedback.json", json.dumps(feedback_data(g), indent=2, ensure_ascii=False) + "\n")
     board = leaderboard_markdown(result)
     output.put("summary.csv", summary_csv(result))

@@ -160,3 +160,13 @@ def write_viewer_page(rb: Any, source: Any, path: Any) -> None:
         raise InputError(Problem("argument --html", "", f"'{path}' is a folder; name the .html file to write"))
     check_writable_dir(path.parent, "argument --html")
     write_text_atomic(path, viewer_page(rb, str(source)))
+
+
+def viewer_section(rb: Any, title: str = "The rule base, interactive") -> tuple[str, list[Widget]]:
+    """(Markdown, widgets) to append to a page's Markdown for the viewer of ``rb`` (nothing for
+    None): a heading and the widget's marker. :func:`workbench.report.widgets.plain` turns the
+    Markdown into the ``.md`` text; ``html_report(md, ..., widgets)`` embeds the viewer."""
+    if rb is None:
+        return "", []
+    w = rule_viewer(rb, "viewer-0")
+    return f"\n\n## {title}\n\n{w.marker}\n", [w]
