@@ -17,6 +17,7 @@ import pytest
 
 from tests.browser import browser_page
 from tests.conftest import ROOT
+from tests.test_report import LINE
 
 SPEC = """
 [report]
@@ -32,23 +33,13 @@ rulebase = "rb.toml"
 type = "kanayama"
 """
 
-LINE = """
-[trajectory]
-name = "line"
-speed = 0.2
-[simulation]
-ts = 0.1
-duration = 4.0
-[initial]
-pose = [0.0, -0.2, 0.0]
-"""
 
 OLD = 'terms.S = { shape = "trimf", params = [0.05, 0.15, 0.25] }'
 NEW = 'terms.S = { shape = "trimf", params = [0.05, 0.17, 0.25] }'
 
 
 def _folder(tmp_path):
-    (tmp_path / "line.toml").write_text(LINE, encoding="utf-8")
+    (tmp_path / "line.toml").write_text(LINE.format(duration=4.0), encoding="utf-8")
     text = (ROOT / "rulebases" / "paper.toml").read_text(encoding="utf-8")
     assert OLD in text
     (tmp_path / "rb.toml").write_text(text, encoding="utf-8")

@@ -13,6 +13,7 @@ import pytest
 
 from tests.browser import browser_page
 from tests.conftest import ROOT
+from tests.test_report import LINE
 from workbench.report.build import build_report
 
 SPEC = """
@@ -27,23 +28,14 @@ type = "kanayama"
 type = "samson"
 """
 
-LINE = """
-[trajectory]
-name = "line"
-speed = 0.2
-[simulation]
-ts = 0.01
-duration = {duration}
-[initial]
-pose = [0.0, -0.2, 0.0]
-"""
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     folder = tmp_path_factory.mktemp("player")
     shutil.copy(ROOT / "scenarios" / "paper.toml", folder / "paper.toml")
-    (folder / "line.toml").write_text(LINE.format(duration=40.0), encoding="utf-8")   # 4001 samples: decimated
+    (folder / "line.toml").write_text(LINE.format(duration=40.0).replace("ts = 0.1", "ts = 0.01"),
+                                      encoding="utf-8")   # 4001 samples: decimated
     (folder / "spec.toml").write_text(SPEC, encoding="utf-8")
     build_report(folder / "spec.toml", folder / "rep")
     return folder / "rep"

@@ -115,10 +115,10 @@ def animate(run_dir: str | Path, out: str | Path, controllers: Sequence[str] = (
     world.plot(first["x_ref"], first["y_ref"], color="k", lw=0.9, ls=(0, (4, 3)), label="reference")
     from workbench.report.document import cusps
 
-    for c in cusps(t, first["v_ref"].to_numpy(dtype=float)):
-        k = int(np.argmin(np.abs(t - c)))
+    for tc in cusps(t, first["v_ref"].to_numpy(dtype=float)):
+        k = int(np.argmin(np.abs(t - tc)))
         world.plot(first["x_ref"].iloc[k], first["y_ref"].iloc[k], "o", mfc="none", mec="#b00", ms=10)
-        world.annotate(f"cusp t={c:.2f} s", (first["x_ref"].iloc[k], first["y_ref"].iloc[k]), color="#b00", fontsize=8,
+        world.annotate(f"cusp t={tc:.2f} s", (first["x_ref"].iloc[k], first["y_ref"].iloc[k]), color="#b00", fontsize=8,
                        xytext=(6, 6), textcoords="offset points")
     xs = np.concatenate([first["x_ref"].to_numpy(float)] + [r["x"].to_numpy(float) for r in runs.values()])
     ys = np.concatenate([first["y_ref"].to_numpy(float)] + [r["y"].to_numpy(float) for r in runs.values()])
@@ -180,7 +180,7 @@ def animate(run_dir: str | Path, out: str | Path, controllers: Sequence[str] = (
         title.set_text(f"{scenario}: t = {t[k]:.2f} s ({speed:g}× real time)")
         canvas.restore_region(background)
         for a in moving:
-            a.axes.draw_artist(a)
+            fig.draw_artist(a)
         frames.append(np.asarray(canvas.buffer_rgba())[:, :, :3].copy())
         if progress and n % 100 == 0:
             progress(f"frame {n + 1}/{len(rows)}")
@@ -208,7 +208,7 @@ def _write(out: Path, frames: list[np.ndarray], fps: float) -> None:
                                                                "(pip install imageio imageio-ffmpeg); .gif needs only Pillow")) from exc
             with imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264", quality=7, macro_block_size=16) as w:
                 for f in frames:
-                    w.append_data(f)
+                    w.append_data(f)  # type: ignore[attr-defined]
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, out)
     except BaseException:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import html
 import re
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,11 @@ def _pair(spec: LoadedSpec, planned: list[Any]) -> list[str]:
     labels = [r.label for r in planned]
     wanted = list(spec.spec.verdict.controllers) or list(spec.spec.paper.table4)
     return [w for w in wanted if w in labels][:2]
+
+
+def _drawn(make: Any, args: tuple[Any, ...], folder: Path, name: str) -> list[str]:
+    """Draw ``make(*args)`` and save it as the report's figure ``name`` (a queued artifact's draw)."""
+    return F.save(make(*args), folder, name)
 
 
 def _study_part(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any], r: Any, scenario: str, ver: Any,
@@ -204,13 +210,13 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
             lines.append(w.marker)
         if "errors" in rep.figures:
             files = art.make(f"errors_{name}", art.key("errors", all_keys, names),
-                             lambda part=part, name=name: F.save(F.figure_errors(part, name, names), folder, f"errors_{name}"),
+                             partial(_drawn, F.figure_errors, (part, name, names), folder, f"errors_{name}"),
                              F.saved(f"errors_{name}"))
             lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
             files = art.make(f"compute_time_{name}", art.key("compute_time", all_keys, names),
-                             lambda part=part, name=name, sc=sc: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names),
-                                                                        folder, f"compute_time_{name}"),
+                             partial(_drawn, F.figure_compute_time, (part, name, sc.simulation.ts, names), folder,
+                                     f"compute_time_{name}"),
                              F.saved(f"compute_time_{name}"))
             lines += _pngs(files, f"compute time on {name}")
         for r in mine:
@@ -218,15 +224,13 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
             shown = names[r.label]
             if "paths" in rep.figures:
                 files = art.make(f"path_{name}_{r.label}", art.key("path", r.key, shown),
-                                 lambda run=run, shown=shown, name=name, r=r: F.save(F.figure_path(run, shown, name), folder,
-                                                                                     f"path_{name}_{r.label}"),
+                                 partial(_drawn, F.figure_path, (run, shown, name), folder, f"path_{name}_{r.label}"),
                                  F.saved(f"path_{name}_{r.label}"))
                 lines += _pngs(files, f"path of {shown} on {name}")
             if "commands" in rep.figures:
                 files = art.make(f"commands_{name}_{r.label}", art.key("commands", r.key, shown),
-                                 lambda run=run, shown=shown, name=name, r=r, sc=sc: F.save(
-                                     F.figure_commands(run, shown, name, sc.robot.s_max, sc.robot.omega_max),
-                                     folder, f"commands_{name}_{r.label}"),
+                                 partial(_drawn, F.figure_commands, (run, shown, name, sc.robot.s_max, sc.robot.omega_max),
+                                         folder, f"commands_{name}_{r.label}"),
                                  F.saved(f"commands_{name}_{r.label}"))
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))

@@ -215,17 +215,19 @@ def figure_makers(data: Any, units: dict[str, str] | None = None) -> list[tuple[
         a2.set_title(f"aggregated {f['output']} set and its defuzzified value", fontsize=9)
         return fig
 
+    from functools import partial
+
     for v in data.variables:
-        out.append((stem(f"mf_{v['kind']}_{v['name']}"), lambda v=v: membership(v), v))
+        out.append((stem(f"mf_{v['kind']}_{v['name']}"), partial(membership, v), v))
     for c in data.curves:
-        out.append((stem(f"curve_{c['output']}"), lambda c=c: curve(c), (c, units)))
+        out.append((stem(f"curve_{c['output']}"), partial(curve, c), (c, units)))
     for m in data.matrices:
-        out.append((stem(f"rules_{m['output']}"), lambda m=m: matrix(m), m))
+        out.append((stem(f"rules_{m['output']}"), partial(matrix, m), m))
     table = getattr(data, "rule_table", None)
     if table and table.get("rows"):
-        out.append((stem("rules"), lambda: rule_table(table), table))
+        out.append((stem("rules"), partial(rule_table, table), table))
     for f in data.firing:
-        out.append((stem(f"firing_{f['output']}"), lambda f=f: firing(f), f))
+        out.append((stem(f"firing_{f['output']}"), partial(firing, f), f))
     return out
 
 
@@ -279,12 +281,20 @@ def digest(obj: Any) -> str:
     return h.hexdigest()
 
 
+def _drawn(make: Callable[[], Any], folder: Path, name: str) -> list[str]:
+    from workbench.report.figures import save
+
+    return save(make(), folder, name)
+
+
 def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[str]:
     """The membership (``membership`` in ``wanted``) and control-curve/surface, rule-matrix and
     rule-table (``control_surfaces``) figures of ``rb`` in a report, each its own artifact keyed by
     what it shows: editing one term redraws that variable's figure and the curves, not the rest."""
+    from functools import partial
+
     from workbench.fuzzy.inspection import figure_data
-    from workbench.report.figures import save, saved
+    from workbench.report.figures import saved
 
     data = figure_data(rb)
     if "membership" not in wanted:
@@ -296,5 +306,5 @@ def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[s
     files: list[str] = []
     for name, make, shows in figure_makers(data, units):
         key = art.key("fuzzy_figure", name, digest(shows))
-        files += art.make(f"fuzzy_{name}", key, lambda make=make, name=name: save(make(), folder, name), saved(name))
+        files += art.make(f"fuzzy_{name}", key, partial(_drawn, make, folder, name), saved(name))
     return files
