@@ -135,6 +135,11 @@ def test_run_fuzzy_records_hash_and_per_step_diagnostics(tmp_path: Path) -> None
     # main before the migration (same steps.csv, every column but run_id and timings)
     assert math.isclose(float(runs["total_error"].iloc[0]), 16.44103716, abs_tol=1e-8)
 
+    # the CLI's run is the library's run (CSV keeps 10 significant digits)
+    from workbench.runner import run_scenario
+
+    (lib,) = run_scenario(ROOT / "scenarios" / "paper.toml", ["fuzzy"], {"fuzzy": {"firing_diagnostics": True}})
+    assert runs["total_error"].iloc[0] == pytest.approx(lib.metrics["total_error"], rel=1e-9)
 
 def test_an_unbound_system_is_refused_by_run_saying_what_is_missing(tmp_path: Path) -> None:
     res = run_cli("run", "scenarios/paper.toml", "--controller", "fuzzy", "--rulebase", str(EXAMPLES / "tipping.toml"),

@@ -100,7 +100,10 @@ def test_hidden_scenarios_never_revealed(graded):
 def test_starter_scores_low_but_runs_and_hidden_fails_without_values(tmp_path):
     result = grade_class(EXERCISE, [STARTER], tmp_path, workers=1, figures=False)
     (g,) = result.graded
-    assert g.submission.valid and 0 < g.score < 60
+    # By item: it validates (10) and has no coverage hole (10); its wide range terms make it trail
+    # the reference by 5–6 cm, above the 3 cm mean-error limit on both scenarios (0 of 50), while it
+    # stays well inside the hidden 10 cm corridor (30): 50 of 100.
+    assert g.submission.valid and [i.earned for i in g.items] == [10, 10, 0, 30] and g.score == 50
     md = (tmp_path / "submissions" / "starter.toml" / "feedback.md").read_text(encoding="utf-8")
     assert "| failed | Mean position error from t = 3 s on | 0 / 50 | visible_eight: 0.05" in md
     assert "hidden scenario 1: failed |  |" in md
@@ -173,7 +176,7 @@ def test_fis_submission_graded_like_toml(tmp_path):
 def test_same_file_name_twice_gets_two_ids_and_folders():
     found, _ = collect([STARTER, STARTER])
     assert [sid for sid, _ in found] == ["starter.toml", "starter.toml (2)"]
-    assert slug("starter.toml (2)") == "starter.toml_2"
+    assert slug("starter.toml (2)").startswith("starter.toml_2+")   # the one slug of workbench.files: marked, never equal to another
 
 
 def test_failing_run_scores_its_items_zero_and_the_batch_goes_on(tmp_path):
@@ -203,5 +206,6 @@ def test_ids_with_the_same_folder_name_get_distinct_folders(tmp_path):
     (tmp_path / "a b.toml").write_text("")
     (tmp_path / "a_b.toml").write_text("")
     result = grade_class(EXERCISE, [tmp_path], tmp_path / "out", workers=1)
-    assert sorted(p.name for p in (tmp_path / "out" / "submissions").iterdir()) == ["a_b.toml", "a_b.toml_2"]
+    folders = sorted(p.name for p in (tmp_path / "out" / "submissions").iterdir())
+    assert len(folders) == 2 and folders[0] == "a_b.toml" and folders[1].startswith("a_b.toml+")   # files.slug marks "a b"
     assert len(result.graded) == 2

@@ -39,6 +39,7 @@ SUITES: dict[str, str] = {
     "live": "workbench.bench.report:live_suite",
     "sweep": "workbench.bench.sweep:suite",
     "grade": "workbench.bench.grade:suite",
+    "inputs": "workbench.bench.inputs:suite",
 }
 
 

@@ -10,68 +10,14 @@ with no traceback.
 from __future__ import annotations
 
 import sys
-from typing import Any
 
-import click
+from workbench.cli.group import cli
 
-from workbench import __version__
+# Each command module registers its commands on ``cli`` when imported (click is all they import
+# at module level, so ``--help`` stays fast).
+from workbench.cli import bench, fuzzy, grade, mpc, report, run, sweep  # noqa: E402,F401
 
-
-class WorkbenchGroup(click.Group):
-    """A click group that turns the workbench's own errors into located lines and exit status 2."""
-
-    def invoke(self, ctx: click.Context) -> Any:
-        import warnings
-
-        from workbench.errors import InputError, SimulationError
-
-        default_show = warnings.showwarning
-
-        def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-            # the workbench's own warnings (e.g. an old-form rule file) are one line for the user
-            if category.__module__.startswith("workbench"):
-                click.echo(f"note: {message}", err=True)
-            else:
-                default_show(message, category, *args, **kwargs)
-
-        warnings.showwarning = show
-        # the workbench's notes to the user (FutureWarning: an old file form) show once each even
-        # when Python's warnings are silenced (PYTHONWARNINGS=ignore)
-        warnings.filterwarnings("default", category=FutureWarning, module=r"workbench(\.|$)")
-        try:
-            return super().invoke(ctx)
-        except InputError as exc:
-            for problem in exc.problems:
-                click.echo(f"error: {problem}" if problem.severity == "error" else str(problem), err=True)
-            ctx.exit(2)
-        except SimulationError as exc:
-            click.echo(f"error: run failed: {exc}", err=True)
-            ctx.exit(2)
-        except OSError as exc:  # a file or folder the user named could not be read or written
-            where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-            click.echo(f"error: {where}{exc.strerror or exc}", err=True)
-            ctx.exit(2)
-        except KeyboardInterrupt:
-            click.echo("interrupted; outputs already written are complete, nothing is half-written", err=True)
-            ctx.exit(130)
-
-
-@click.group(cls=WorkbenchGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(__version__, prog_name="workbench")
-def cli() -> None:
-    """Design, compare and teach trajectory-tracking controllers of differential-drive robots."""
-
-
-# Command modules register themselves on ``cli``; they import only click at module level.
-from workbench.cli import run as _run  # noqa: E402,F401
-from workbench.cli import bench as _bench  # noqa: E402,F401
-
-for _optional in ("fuzzy", "mpc", "report", "sweep", "grade"):
-    try:
-        __import__(f"workbench.cli.{_optional}")
-    except ModuleNotFoundError as _exc:  # a command module not written yet
-        if _exc.name != f"workbench.cli.{_optional}":
-            raise
+__all__ = ["cli", "main"]
 
 
 def main(argv: list[str] | None = None) -> None:

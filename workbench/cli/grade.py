@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from workbench.cli import cli
+from workbench.cli.group import cli
 
 
 @cli.command()

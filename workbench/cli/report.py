@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from workbench.cli import cli
+from workbench.cli.group import cli
 
 DEFAULT_SPEC = Path("reports") / "paper.toml"
 
@@ -104,4 +104,4 @@ def _default_spec() -> Path:
     return shipped
 
 
-from workbench.cli import animate as _animate  # noqa: E402,F401  (``workbench animate`` registers itself)
+from workbench.cli.animate import animate as _animate  # noqa: E402,F401  (``workbench animate`` registers itself)

@@ -23,7 +23,7 @@ import json
 from pathlib import Path
 from typing import Any, Callable
 
-import workbench
+from workbench._version import __version__
 from workbench.files import sha256_text
 from workbench.folders import clean_stale
 from workbench.folders import staging as _staging
@@ -125,7 +125,7 @@ class Artifacts:
         of the code that makes it (default: the report layer's, :func:`keys.report_code`)."""
         from workbench.report.keys import report_code
 
-        return sha256_text(json.dumps([workbench.__version__, code or report_code(), *parts], sort_keys=True,
+        return sha256_text(json.dumps([__version__, code or report_code(), *parts], sort_keys=True,
                                       default=str))[:20]
 
     def _copy(self, old: dict[str, Any]) -> bool:

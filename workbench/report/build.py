@@ -31,9 +31,10 @@ class ReportOutcome:
 
 def default_out(spec: LoadedSpec) -> Path:
     """``reports/<spec name>/`` under the current working directory (:mod:`workbench.outputs`)."""
+    from workbench.files import slug
     from workbench.outputs import default_out as default
 
-    return default("report", spec.name)
+    return default("report", slug(spec.name))
 
 
 def build_report(spec_path: str | Path, out: str | Path | None = None,
@@ -55,7 +56,7 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     tmp = staging(out)   # named after this process; stale ones of killed reports are removed
     try:
         files = write_report(tmp, spec, planned, runs_df, steps_df, progress, out if out.is_dir() else None)
-        _swap(tmp, out)
+        swap(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -65,7 +66,7 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     return outcome
 
 
-def _swap(tmp: Path, out: Path) -> None:
+def swap(tmp: Path, out: Path) -> None:
     """Replace ``out`` by the finished ``tmp`` folder (rename; the old one is removed after)."""
     old = None
     if out.exists():

@@ -3,13 +3,11 @@ the self-contained HTML page (figures embedded as data URIs, opens from disk wit
 
 from __future__ import annotations
 
-import base64
-import html
-import re
 from functools import partial
 from pathlib import Path
 from typing import Any
 
+from workbench.files import FileNames
 from workbench.results import write_csv
 from workbench.report import figures as F
 from workbench.report import tables as T
@@ -17,8 +15,8 @@ from workbench.report import extras
 from workbench.report.artifacts import Artifacts
 from workbench.report.player import player
 from workbench.report.spec import LoadedSpec
+from workbench.report.page import anchor, html_report  # noqa: F401  (html_report: the page of every report)
 from workbench.report.widgets import Widget
-from workbench.report.widgets import embed as embed_widgets
 
 Section = tuple[str, str]
 
@@ -69,7 +67,7 @@ def _drawn(make: Any, args: tuple[Any, ...], folder: Path, name: str) -> list[st
 
 
 def _study_part(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any], r: Any, scenario: str, ver: Any,
-                progress: Any) -> tuple[str, str]:
+                progress: Any, stems: Any) -> tuple[str, str]:
     """(key, table) of one controller's start-pose study, ``tables/start_poses_<scenario>_<label>.csv``:
     keyed by its own run key and the grid, so editing one controller's rule base recomputes only its
     half of the study."""
@@ -77,16 +75,16 @@ def _study_part(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[An
     from workbench.report.keys import fingerprint
     from workbench.report.runs import build
 
-    rel = f"tables/start_poses_{scenario}_{r.label}.csv"
+    stem = stems("start_poses", scenario, r.label)
+    rel = f"tables/{stem}.csv"
     grid = ver.model_dump(include={"approach_s", "distances", "bearings_deg", "headings_deg"})
     key = art.key("start_pose_study", r.key, grid, code=fingerprint(("workbench.report.verdict",)))
 
     def draw() -> list[str]:
-        V.write(folder, f"start_poses_{scenario}_{r.label}", V.study(planned, scenario, [r.label], ver,
-                                                                      lambda q: build(q, spec), progress))
+        V.write(folder, stem, V.study(planned, scenario, [r.label], ver, lambda q: build(q, spec), progress))
         return [rel]
 
-    art.make(f"start_poses_{scenario}_{r.label}", key, draw)
+    art.make(stem, key, draw)
     return key, rel
 
 
@@ -111,6 +109,7 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
     rep = spec.spec.report
     ver = spec.spec.verdict
     widgets = widgets if widgets is not None else []
+    stems = FileNames()     # scenario names and labels become parts of file names: safe, distinct
     tabdir = folder / "tables"
     tabdir.mkdir(parents=True, exist_ok=True)
     out: list[Section] = []
@@ -128,21 +127,21 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
         from workbench.report.runs import build
 
         for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
-            csv = f"tables/start_poses_{name}.csv"
-            parts = [_study_part(art, folder, spec, planned, r, name, ver, progress)
+            stem = stems("start_poses", name)
+            csv = f"tables/{stem}.csv"
+            parts = [_study_part(art, folder, spec, planned, r, name, ver, progress, stems)
                      for lab in pair for r in planned if r.scenario.name == name and r.label == lab]
 
-            def draw(name: str = name, csv: str = csv, parts: list[tuple[str, str]] = parts) -> list[str]:
+            def draw(name: str = name, csv: str = csv, stem: str = stem, parts: list[tuple[str, str]] = parts) -> list[str]:
                 import pandas as pd
 
                 table = pd.concat([pd.read_csv(folder / f) for _, f in parts], ignore_index=True)
-                V.write(folder, f"start_poses_{name}", table)
+                V.write(folder, stem, table)
                 own = V.own_start(by_name[name])
                 paper_vals = spec.spec.paper.table4 if name == paper_scn else {}
-                return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, f"start_poses_{name}")]
+                return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, stem)]
 
-            files = art.make(f"start_poses_{name}", art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump()),
-                             draw)
+            files = art.make(stem, art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump()), draw)
             import pandas as pd
 
             studies[name] = pd.read_csv(folder / csv)
@@ -209,35 +208,36 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
             widgets.append(w)
             lines.append(w.marker)
         if "errors" in rep.figures:
-            files = art.make(f"errors_{name}", art.key("errors", all_keys, names),
-                             partial(_drawn, F.figure_errors, (part, name, names), folder, f"errors_{name}"),
-                             F.saved(f"errors_{name}"))
+            stem = stems("errors", name)
+            files = art.make(stem, art.key("errors", all_keys, names),
+                             partial(_drawn, F.figure_errors, (part, name, names), folder, stem), F.saved(stem))
             lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
-            files = art.make(f"compute_time_{name}", art.key("compute_time", all_keys, names),
-                             partial(_drawn, F.figure_compute_time, (part, name, sc.simulation.ts, names), folder,
-                                     f"compute_time_{name}"),
-                             F.saved(f"compute_time_{name}"))
+            stem = stems("compute_time", name)
+            files = art.make(stem, art.key("compute_time", all_keys, names),
+                             partial(_drawn, F.figure_compute_time, (part, name, sc.simulation.ts, names), folder, stem),
+                             F.saved(stem))
             lines += _pngs(files, f"compute time on {name}")
         for r in mine:
             run = runs_of[r.label]
             shown = names[r.label]
             if "paths" in rep.figures:
-                files = art.make(f"path_{name}_{r.label}", art.key("path", r.key, shown),
-                                 partial(_drawn, F.figure_path, (run, shown, name), folder, f"path_{name}_{r.label}"),
-                                 F.saved(f"path_{name}_{r.label}"))
+                stem = stems("path", name, r.label)
+                files = art.make(stem, art.key("path", r.key, shown),
+                                 partial(_drawn, F.figure_path, (run, shown, name), folder, stem), F.saved(stem))
                 lines += _pngs(files, f"path of {shown} on {name}")
             if "commands" in rep.figures:
-                files = art.make(f"commands_{name}_{r.label}", art.key("commands", r.key, shown),
+                stem = stems("commands", name, r.label)
+                files = art.make(stem, art.key("commands", r.key, shown),
                                  partial(_drawn, F.figure_commands, (run, shown, name, sc.robot.s_max, sc.robot.omega_max),
-                                         folder, f"commands_{name}_{r.label}"),
-                                 F.saved(f"commands_{name}_{r.label}"))
+                                         folder, stem),
+                                 F.saved(stem))
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, widgets))
+    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems, widgets))
     if "stability" in rep.figures:
-        out.extend(extras.stability_sections(spec, planned, folder, art, steps, names))
+        out.extend(extras.stability_sections(spec, planned, folder, art, steps, names, stems))
 
     notes = {n: by_name[n].scenario.notes for n in scenarios}
     out.append(("Paper versus workbench", paper_versus_workbench(ctx, spec.spec.paper, paper_scn, rep.metrics, notes,
@@ -281,51 +281,8 @@ def markdown_report(spec: LoadedSpec, planned: list[Any], sections: list[Section
     head = [f"# {rep.title}", "", rep.description, "",
             f"Spec: `{spec.path.name}` · seed {rep.seed} · data: `steps.csv`, `runs.csv`, `tables/*.csv` · "
             "provenance: `manifest.json`.", ""]
-    toc = [f"- [{title}](#{_anchor(title)})" for title, _ in sections]
+    toc = [f"- [{title}](#{anchor(title)})" for title, _ in sections]
     body = []
     for title, text in sections:
         body += [f"## {title}", "", text, ""]
     return "\n".join(head + ["## Contents", "", *toc, ""] + body)
-
-
-def _anchor(title: str) -> str:
-    return re.sub(r"[^a-z0-9 -]", "", title.lower()).strip().replace(" ", "-")
-
-
-_CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
-line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}th,td{border:1px solid #ccc;
-padding:.3em .6em}th{background:#f3f3f3}td code{overflow-wrap:anywhere}
-img{max-width:100%;height:auto;display:block;margin:.5em 0;border:1px solid #eee}
-p,li{overflow-wrap:anywhere}
-p:has(> img){display:inline-block;width:49%;margin:0 .5% 0 0;vertical-align:top}code{background:#f5f5f5;padding:0 .2em}
-h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
-.wb-pending{display:block;border:1px dashed #aaa;padding:2em 1em;margin:.5em 0;color:#555;text-align:center}
-.wb-banner{border:1px solid #c90;background:#fff8e6;padding:.5em 1em;margin:1em 0}
-@media (max-width:800px){body{margin:1em auto;padding:0 .6em}p:has(> img){display:block;width:100%;margin:0}}"""
-
-
-def html_report(md: str, folder: Path, title: str, widgets: list[Widget] | None = None, head: str = "",
-                banner: str = "") -> str:
-    """Render the Markdown with markdown-it, embed every figure as a PNG data URI and every
-    widget (with its script, once) where its marker stands; ``head`` is added to the head and
-    ``banner`` (HTML) opens the body. A figure whose file is not there (only in the preview of
-    ``--serve``, while it is redrawn) is shown as a line saying so."""
-    from markdown_it import MarkdownIt
-
-    renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
-    body = renderer.render(md)
-
-    def embed(match: re.Match[str]) -> str:
-        path = folder / html.unescape(match.group(1))
-        if not path.is_file():
-            return f'<span class="wb-pending">{html.escape(match.group(1))}: being redrawn</span>'
-        data = base64.b64encode(path.read_bytes()).decode("ascii")
-        return f'<img src="data:image/png;base64,{data}"{match.group(2)}>'
-
-    body = re.sub(r'<img src="([^":]+\.png)"([^>]*)>', embed, body)
-    body = re.sub(r"<h2>(.*?)</h2>",
-                  lambda m: f'<h2 id="{_anchor(html.unescape(re.sub(r"<[^>]+>", "", m.group(1))))}">{m.group(1)}</h2>', body)
-    body, scripts = embed_widgets(body, widgets or [])
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style>{head}</head><body>\n{banner}{body}\n{scripts}</body></html>\n")

@@ -10,10 +10,11 @@ from typing import Any
 Section = tuple[str, str]
 
 
-def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any,
+def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any, stems: Any,
                    widgets: list[Any] | None = None) -> list[Section]:
-    """Membership-function and control-surface figures of every rule base in the report, and its
-    rule and surface viewer (appended to ``widgets`` when given)."""
+    """Membership-function and control-surface figures of every rule base in the report (file
+    names from ``stems``, the report's :class:`~workbench.files.FileNames`), and its rule and
+    surface viewer (appended to ``widgets`` when given)."""
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
     from workbench.fuzzy.io import load
@@ -22,7 +23,7 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     paths = list(dict.fromkeys(r.options["rulebase"] for r in planned if r.spec.type == "fuzzy" and "rulebase" in r.options))
     out: list[Section] = []
     for path in paths:
-        files = report_figures(art, folder, load(path), wanted)
+        files = report_figures(art, folder, load(path), wanted, stems, str(path))
         name, description = _title(path, load)
         lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "
@@ -57,16 +58,22 @@ def _title(path: str, load: Any) -> tuple[str, str]:
 
 
 def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, steps: Any,
-                       names: dict[str, str] | None = None) -> list[Section]:
+                       names: dict[str, str] | None = None, stems: Any = None) -> list[Section]:
     """Spectral radius of the frozen-time closed loop A(k) − B·K(k) along each scenario; for a
     law without a linearisation at zero error (the fuzzy one), the closed loop linearised along
-    its own run first, and the frozen-time figure labelled, inside it, as no verdict."""
+    its own run first, and the frozen-time figure labelled, inside it, as no verdict. ``names``
+    maps run labels to how they are shown; ``stems`` (the report's
+    :class:`~workbench.files.FileNames`) makes the file names."""
     import numpy as np
 
     from workbench.report.runs import build
     from workbench.report.stability_plots import read_table, stability_figure
 
     names = names or {}
+    if stems is None:
+        from workbench.files import FileNames
+
+        stems = FileNames()
     lines = ["Frozen-time closed loop A(k) − B·K(k) of the linearised error model (Eq. 25) at every step along "
              "the reference: the MPC's own gain, and for the other controllers a numerical linearisation of their law. "
              "Spectral radius ≥ 1 marks a step where the frozen loop is not contracting; shaded spans are where "
@@ -85,7 +92,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
         seen.add(key)
         sc = r.scenario.scenario
         shown = names.get(r.label, r.label)
-        name = f"stability_{r.label}_{r.scenario.name}"
+        name = stems("stability", r.label, r.scenario.name)
         csv, png = f"tables/{name}.csv", f"figures/{name}.png"
 
         def draw(r: Any = r, sc: Any = sc, csv: str = csv, png: str = png, shown: str = shown) -> list[str]:
@@ -103,7 +110,7 @@ def stability_sections(spec: Any, planned: list[Any], folder: Path, art: Any, st
         c = read_table(folder / csv)
         rough = int(np.sum(~np.asarray(c.get("differentiable", np.ones(1, bool)), dtype=bool)))
         if rough:
-            run_name = f"stability_run_{r.label}_{r.scenario.name}"
+            run_name = stems("stability_run", r.label, r.scenario.name)
             run_csv, run_png = f"tables/{run_name}.csv", f"figures/{run_name}.png"
 
             def draw_run(r: Any = r, sc: Any = sc, csv: str = run_csv, png: str = run_png, shown: str = shown) -> list[str]:

@@ -120,17 +120,6 @@ def plot_rule_table(ax: Any, columns: list[str], rows: list[tuple[str, list[str]
     return table
 
 
-def safe_name(text: str) -> str:
-    """``text`` as part of a file name: letters, digits, ``_``, ``-`` and ``.`` kept, the rest ``_``.
-
-    Examples
-    --------
-    >>> safe_name("../range error ☃"), safe_name("v")
-    ('_range_error__', 'v')
-    """
-    return "".join(c if (c.isascii() and c.isalnum()) or c in "_-." else "_" for c in text).lstrip(".") or "_"
-
-
 def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, float] | None:
     """An x range to zoom into when all term peaks but the last sit in less than a quarter of
     the universe (as the range error's Z, VN, N, M do inside 0-0.05 m of 0-1 m), else None."""
@@ -144,18 +133,17 @@ def crowded_window(x: np.ndarray, terms: dict[str, np.ndarray]) -> tuple[float, 
     return peaks[0] - 0.1 * inner, peaks[-2] + 0.6 * inner
 
 
-def figure_makers(data: Any, units: dict[str, str] | None = None) -> list[tuple[str, Callable[[], Any], Any]]:
-    """(file stem, maker, what it shows) of every figure of ``data`` (a FigureData): ``maker()``
+def figure_makers(data: Any, units: dict[str, str] | None = None) -> list[tuple[tuple[str, ...], Callable[[], Any], Any]]:
+    """(name parts, maker, what it shows) of every figure of ``data`` (a FigureData): the parts
+    (rule base, kind, variable) make its file name through a :class:`~workbench.files.FileNames`;
+    ``maker()``
     draws the figure; what it shows (arrays and names) keys it in a report. ``units`` (variable
     name → unit) labels the axes of control curves and surfaces (default: the units of
     ``data.variables``). Figures use fixed margins and no pyplot state (see :func:`figures.new_figure`)."""
     from workbench.report.figures import new_figure
 
     units = dict(units) if units is not None else {v["name"]: v["unit"] for v in data.variables}
-    out: list[tuple[str, Callable[[], Any], Any]] = []
-
-    def stem(name: str) -> str:
-        return f"{safe_name(data.name)}_{safe_name(name)}"
+    out: list[tuple[tuple[str, ...], Callable[[], Any], Any]] = []
 
     def membership(v: dict[str, Any]) -> Any:
         window = crowded_window(v["x"], v["terms"])
@@ -218,28 +206,34 @@ def figure_makers(data: Any, units: dict[str, str] | None = None) -> list[tuple[
     from functools import partial
 
     for v in data.variables:
-        out.append((stem(f"mf_{v['kind']}_{v['name']}"), partial(membership, v), v))
+        out.append(((data.name, f"mf_{v['kind']}", v["name"]), partial(membership, v), v))
     for c in data.curves:
-        out.append((stem(f"curve_{c['output']}"), partial(curve, c), (c, units)))
+        out.append(((data.name, "curve", c["output"]), partial(curve, c), (c, units)))
     for m in data.matrices:
-        out.append((stem(f"rules_{m['output']}"), partial(matrix, m), m))
+        out.append(((data.name, "rules", m["output"]), partial(matrix, m), m))
     table = getattr(data, "rule_table", None)
     if table and table.get("rows"):
-        out.append((stem("rules"), partial(rule_table, table), table))
+        out.append(((data.name, "rules"), partial(rule_table, table), table))
     for f in data.firing:
-        out.append((stem(f"firing_{f['output']}"), partial(firing, f), f))
+        out.append(((data.name, "firing", f["output"]), partial(firing, f), f))
     return out
 
 
-def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None) -> list[Path]:
+def write_figures(data: Any, out: Path, svg: bool = False, units: dict[str, str] | None = None,
+                  names: Any = None, owner: str = "") -> list[Path]:
     """Draw every figure of ``data`` (a FigureData, see :func:`figure_makers`) as PNG (and SVG)
-    files in ``out`` through :func:`workbench.report.audit.save_figure`; returns the PNG paths."""
+    files in ``out`` through :func:`workbench.report.audit.save_figure`; returns the PNG paths.
+    File names are made of the rule base's and the variables' names through ``names`` (the
+    :class:`~workbench.files.FileNames` of ``out``; ``owner`` tells rule bases of the same name
+    apart), so they are safe and never collide."""
+    from workbench.files import FileNames
     from workbench.report.audit import save_figure
 
+    names = names if names is not None else FileNames()
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, make, _ in figure_makers(data, units):
-        path = out / f"{name}.png"
+    for parts, make, _ in figure_makers(data, units):
+        path = out / f"{names(*parts, owner=owner)}.png"
         save_figure(make(), path, svg=svg)
         paths.append(path)
     return paths
@@ -287,10 +281,12 @@ def _drawn(make: Callable[[], Any], folder: Path, name: str) -> list[str]:
     return save(make(), folder, name)
 
 
-def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[str]:
+def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str], names: Any, owner: str) -> list[str]:
     """The membership (``membership`` in ``wanted``) and control-curve/surface, rule-matrix and
     rule-table (``control_surfaces``) figures of ``rb`` in a report, each its own artifact keyed by
-    what it shows: editing one term redraws that variable's figure and the curves, not the rest."""
+    what it shows: editing one term redraws that variable's figure and the curves, not the rest.
+    File names come from ``names`` (the report's :class:`~workbench.files.FileNames`; ``owner``,
+    the rule base's path, tells rule bases of the same name apart)."""
     from functools import partial
 
     from workbench.fuzzy.inspection import figure_data
@@ -304,7 +300,8 @@ def report_figures(art: Any, folder: Path, rb: Any, wanted: list[str]) -> list[s
     data.firing = []
     units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
     files: list[str] = []
-    for name, make, shows in figure_makers(data, units):
+    for parts, make, shows in figure_makers(data, units):
+        name = names(*parts, owner=owner)
         key = art.key("fuzzy_figure", name, digest(shows))
         files += art.make(f"fuzzy_{name}", key, partial(_drawn, make, folder, name), saved(name))
     return files

@@ -141,12 +141,12 @@ class LiveReport:
         runs_df, steps_df = R.execute(p, self.progress, self.cache)
         self._costs(p)
         from workbench.report.artifacts import staging
-        from workbench.report.build import _swap, write_report
+        from workbench.report.build import swap, write_report
 
         tmp = staging(out)
         try:
             write_report(tmp, spec, p.runs, runs_df, steps_df, self.progress, out if out.is_dir() else None)
-            _swap(tmp, out)
+            swap(tmp, out)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise

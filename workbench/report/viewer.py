@@ -140,7 +140,7 @@ def viewer_page(rb: Any, source: str) -> str:
     """A whole self-contained HTML page with the viewer of ``rb`` (``workbench inspect --html``)."""
     from pathlib import Path
 
-    from workbench.report.document import html_report
+    from workbench.report.page import html_report
 
     w = rule_viewer(rb, "viewer-0")
     md = "\n\n".join([f"# {rb.name}", rb.description.strip() or "", f"Rule base: `{source}`.", w.marker, ""])
