@@ -61,6 +61,30 @@ then = { y = "mid" }
 """
 
 
+# No rule fires for 3 < x < 7 (whatever y is): the lookup table has NaN cells there, written as
+# null in the page; the page must give "no rule fired" where eval gives NaN, and values elsewhere.
+HOLE = """
+name = "hole"
+[inputs.x]
+universe = [0.0, 10.0]
+terms.low = { shape = "trimf", params = [0.0, 0.0, 3.0] }
+terms.high = { shape = "trimf", params = [7.0, 10.0, 10.0] }
+[inputs.y]
+universe = [0.0, 1.0]
+terms.any = { shape = "trapmf", params = [0.0, 0.0, 1.0, 1.0] }
+[outputs.z]
+universe = [0.0, 1.0]
+terms.small = { shape = "trimf", params = [0.0, 0.0, 0.5] }
+terms.big = { shape = "trimf", params = [0.5, 1.0, 1.0] }
+[[rules]]
+if = { x = "low", y = "any" }
+then = { z = "small" }
+[[rules]]
+if = { x = "high", y = "any" }
+then = { z = "big" }
+"""
+
+
 def _operators(and_: str, or_: str, implication: str, aggregation: str, defuzz: str) -> str:
     return (OPERATORS.replace('and = "min"', f'and = "{and_}"').replace('or = "max"', f'or = "{or_}"')
             .replace('implication = "min"', f'implication = "{implication}"')
@@ -75,6 +99,7 @@ CASES = {
     "sugeno": (ROOT / "rulebases" / "examples" / "tipper_sugeno.toml", None),
     "every_shape_fis": (ROOT / "tests" / "data" / "fuzzy" / "every_shape.fis", None),
     "three_inputs_hedges": (None, THREE),
+    "no_rule_fires_inside": (None, HOLE),
     "ops_bisector": (None, _operators("product", "probabilistic_sum", "min", "sum", "bisector")),
     "ops_mom": (None, _operators("bounded_difference", "bounded_sum", "product", "probabilistic_sum", "mom")),
     "ops_som": (None, _operators("min", "max", "min", "max", "som")),
@@ -90,6 +115,11 @@ def _points(fs, n: int, seed: int) -> pd.DataFrame:
         lo, hi = float(v.universe[0]), float(v.universe[1])
         cols[name] = np.concatenate([[lo, hi, hi + 0.5 * (hi - lo)], rng.uniform(lo, hi, n)])
     return pd.DataFrame(cols)
+
+
+def _missing(v) -> bool:
+    """No value: NaN (as Playwright passes it) or null."""
+    return v is None or v != v
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -137,7 +167,7 @@ def test_viewer_sliders_give_what_workbench_eval_gives(case, tmp_path):
             span = float(o.universe[1] - o.universe[0])
             want = row[name]
             if not np.isfinite(want):
-                assert out["crisp"] is None and out["exact"] is None, (case, i, name, out)   # NaN: "no rule fired"
+                assert _missing(out["crisp"]) and _missing(out["exact"]), (case, i, name, out)   # "no rule fired"
                 continue
             assert out["exact"] == pytest.approx(want, abs=1e-9 * span), (case, i, name)
             assert abs(out["crisp"] - want) <= out["bound"] + 1e-9 * span, (case, i, name, out)

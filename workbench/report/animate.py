@@ -146,8 +146,8 @@ def animate(run_dir: str | Path, out: str | Path, controllers: Sequence[str] = (
     cursors = []
     for ax, applied, cmd, lim, sym, unit in ((axv, "v", "v_cmd", robot.s_max, "v", "m/s"),
                                              (axw, "omega", "omega_cmd", robot.omega_max, "ω", "rad/s")):
-        ax.plot(t, first[applied], lw=2.0, color="C1", label="applied (after Eqs. 9–10)")
-        ax.plot(t, first[cmd], lw=0.8, color="C0", label="commanded")
+        ax.plot(t, first[applied], lw=2.0, color=COLOURS[0], label="applied (after Eqs. 9–10)")
+        ax.plot(t, first[cmd], lw=0.8, color="#222", label="commanded")
         for s in (lim, -lim):
             ax.axhline(s, color="r", ls="--", lw=0.8)
         top = min(max(float(np.nanmax(np.abs(first[applied]))), lim) * 1.15, 3 * lim)

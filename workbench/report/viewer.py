@@ -36,6 +36,13 @@ def _floats(values: Any) -> list[float]:
     return [float(v) for v in values]
 
 
+def _cells(values: Any) -> list[float | None]:
+    """A lookup table's values for JSON: a cell where no rule fires (NaN) as null."""
+    import math
+
+    return [float(v) if math.isfinite(v) else None for v in map(float, values)]
+
+
 def _rule_text(rb: Any, i: int) -> str:
     r = rb.rules[i]
     join = f" {r.join} "
@@ -108,8 +115,8 @@ def viewer_data(rb: Any) -> dict[str, Any]:
         elif len(t.values) > MAX_TABLE_VALUES:
             entry["why"] = f"its table of {len(t.values)} values is not embedded, to keep the page light"
         else:
-            entry["bound"] = float(t.error_bound)
-            entry["table"] = {"lo": list(t.lo), "step": list(t.step), "size": list(t.size), "values": _floats(t.values)}
+            entry["bound"] = float(t.error_bound) if t.error_bound == t.error_bound else None
+            entry["table"] = {"lo": list(t.lo), "step": list(t.step), "size": list(t.size), "values": _cells(t.values)}
         systems.append(entry)
     inf = rb.inference
     ops = (f"and = {inf.and_}, or = {inf.or_}, " +

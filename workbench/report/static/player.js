@@ -160,14 +160,14 @@
         c.strokeStyle = "#c00"; c.setLineDash([4, 3]);
         [lim, -lim].forEach(function (l) { c.beginPath(); c.moveTo(left, Y(l)); c.lineTo(g.w - 8, Y(l)); c.stroke(); });
         c.setLineDash([]);
-        [[spec[0], 2.2, "#ff7f0e"], [spec[1], 0.9, "#1f77b4"]].forEach(function (s) {
+        [[spec[0], 2.2, r.colour], [spec[1], 0.9, "#222"]].forEach(function (s) {
           c.strokeStyle = s[2]; c.lineWidth = s[1]; c.beginPath();
           for (var i = 0; i < n; i++) { var px = X(D.t[i]), py = Y(r[s[0]][i]); if (i) c.lineTo(px, py); else c.moveTo(px, py); }
           c.stroke();
         });
         c.strokeStyle = "#000"; c.lineWidth = 1; c.beginPath(); c.moveTo(X(D.t[k]), top); c.lineTo(X(D.t[k]), top + h); c.stroke();
         c.fillStyle = "#333"; c.font = "11px sans-serif";
-        c.fillText((spec[0] === "v" ? "v" : "\u03c9") + " [" + spec[3] + "] of " + r.name + ": commanded (thin blue), applied (thick orange), \u00b1limit (red)", left, top - 3);
+        c.fillText((spec[0] === "v" ? "v" : "\u03c9") + " [" + spec[3] + "] of " + r.name + ": applied (thick, its colour), commanded (thin black), \u00b1limit (red)", left, top - 3);
         c.fillText(m.toPrecision(2), 2, top + 8); c.fillText((-m).toPrecision(2), 2, top + h);
       });
       c.fillText("t [s] " + t0.toFixed(0) + " \u2026 " + t1.toFixed(0), left, g.h - 4);

@@ -202,13 +202,15 @@
     if (!t || !t.values) return null;
     var D = this.D, v = t.values;
     var p = sys.inputs.map(function (i, d) { return (clip(xs[i], D.inputs[i].lo, D.inputs[i].hi) - t.lo[d]) / t.step[d]; });
+    // a cell where no rule fires is null in the page (NaN in the engine): NaN if a corner is one
+    function at(j) { return v[j] === null ? NaN : v[j]; }
     if (t.size.length === 1) {
       var i = Math.min(Math.max(Math.floor(p[0]), 0), t.size[0] - 2), f = p[0] - i;
-      return v[i] + f * (v[i + 1] - v[i]);
+      return at(i) + f * (at(i + 1) - at(i));
     }
     var n1 = t.size[1], a = Math.min(Math.max(Math.floor(p[0]), 0), t.size[0] - 2), b = Math.min(Math.max(Math.floor(p[1]), 0), n1 - 2);
     var ff = p[0] - a, g = p[1] - b, k = a * n1 + b;
-    return (v[k] * (1 - g) + v[k + 1] * g) * (1 - ff) + (v[k + n1] * (1 - g) + v[k + n1 + 1] * g) * ff;
+    return (at(k) * (1 - g) + at(k + 1) * g) * (1 - ff) + (at(k + n1) * (1 - g) + at(k + n1 + 1) * g) * ff;
   };
   Model.prototype.crisp = function (o, xs) {          // what the fast engine gives: table, exact where none / NaN
     var y = this.table(o, xs);
@@ -351,7 +353,7 @@
       outputs[k].head.textContent = o.name + " = " + fmt(y) + (o.unit ? " " + o.unit : "");
       outputs[k].head.setAttribute("data-crisp", String(y));
       outputs[k].note.textContent = (t === null ? "no lookup table for this output (" + sys.why + "): exact inference in the page" :
-        "lookup table: " + fmt(t) + "; exact in the page: " + fmt(ex) + "; the table's error bound: " + sys.bound.toPrecision(3)) + ".";
+        "lookup table: " + fmt(t) + "; exact in the page: " + fmt(ex) + "; the table's error bound: " + (sys.bound === null ? "not measured" : sys.bound.toPrecision(3))) + ".";
       if (D.type === "sugeno") {
         var A = axes(g, o.lo, o.hi, 1.05, o.unit); A.frame(o.name);
         M.outRules[k].forEach(function (rt) {
@@ -411,7 +413,8 @@
       } else {
         var lo = S.lo, hi = S.hi > S.lo ? S.hi : S.lo + 1, cw = W / S.n, ch = H / S.n;
         for (var a2 = 0; a2 < S.n; a2++) for (var b2 = 0; b2 < S.n; b2++) {
-          c.fillStyle = colour((S.z[a2 * S.n + b2] - lo) / (hi - lo));
+          var zv = S.z[a2 * S.n + b2];
+          c.fillStyle = zv === zv ? colour((zv - lo) / (hi - lo)) : "#d9d9d9";   // grey: no rule fires here
           c.fillRect(L + a2 * cw, T + H - (b2 + 1) * ch, cw + 0.6, ch + 0.6);
         }
         var cy = T + H * (1 - (clip(xs[yi], vy.lo, vy.hi) - vy.lo) / (vy.hi - vy.lo));
@@ -421,7 +424,7 @@
         c.fillStyle = "#333"; c.fillText(String(+hi.toPrecision(3)), g.w - R + 24, T + 10); c.fillText(String(+lo.toPrecision(3)), g.w - R + 24, T + H);
         c.save(); c.translate(12, T + H / 2 + 30); c.rotate(-Math.PI / 2); c.fillText(vy.name + (vy.unit ? " [" + vy.unit + "]" : " [-]"), 0, 0); c.restore();
         surfNote.textContent = "Control surface of " + out.name + " (colour, " + (out.unit || "-") + ") over " + vx.name + " and " + vy.name +
-          (sys.inputs.length > 2 ? ", the other inputs at their slider values" : "") + "; white ring: the current point, " +
+          (sys.inputs.length > 2 ? ", the other inputs at their slider values" : "") + "; white ring: the current point" + (S.z.some(function (v) { return v !== v; }) ? "; grey: no rule fires" : "") + ", " +
           out.name + " = " + fmt(here) + (sys.table && sys.table.values ? "; drawn from the lookup table." : "; exact inference in the page.");
       }
       c.fillStyle = "#333"; c.fillText(String(+vx.lo.toPrecision(3)), L, g.h - 14); var hs = String(+vx.hi.toPrecision(3)); c.fillText(hs, L + W - c.measureText(hs).width, g.h - 14);
