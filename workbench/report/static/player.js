@@ -60,7 +60,8 @@
     });
     var keys = make("p", { "class": "wb-note" }, el);
     keys.textContent = "Keys (click the player first): Space play/pause, \u2190/\u2192 one sample, Shift+\u2190/\u2192 ten, " +
-      "Home/End, \u2212/+ slower/faster. " + D.note;
+      "Home/End, \u2212/+ slower/faster. Speeds: applied (after Eqs. 9\u201310) thick in the run's colour, commanded " +
+      "thin black, the robot's limits dashed red. " + D.note;
 
     // --- world transform: every robot and reference point in view, equal scales ----------
     var lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
@@ -167,7 +168,7 @@
         });
         c.strokeStyle = "#000"; c.lineWidth = 1; c.beginPath(); c.moveTo(X(D.t[k]), top); c.lineTo(X(D.t[k]), top + h); c.stroke();
         c.fillStyle = "#333"; c.font = "11px sans-serif";
-        c.fillText((spec[0] === "v" ? "v" : "\u03c9") + " [" + spec[3] + "] of " + r.name + ": applied (thick, its colour), commanded (thin black), \u00b1limit (red)", left, top - 3);
+        c.fillText((spec[0] === "v" ? "v" : "\u03c9") + " [" + spec[3] + "] of " + r.name + ", applied and commanded", left, top - 3);
         c.fillText(m.toPrecision(2), 2, top + 8); c.fillText((-m).toPrecision(2), 2, top + h);
       });
       c.fillText("t [s] " + t0.toFixed(0) + " \u2026 " + t1.toFixed(0), left, g.h - 4);
