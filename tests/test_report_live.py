@@ -5,6 +5,7 @@ ignores code a run does not execute; ``workbench animate`` writes the player as 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -163,6 +164,11 @@ def test_served_page_reloads_after_an_edit_and_shows_a_located_error(tmp_path):
         with browser_page() as page:
             page.goto(url)
             _wait(page, "window.wbLive && window.wbLive.kind === 'report'")
+            # the served page names its figures by the hash of their bytes (the browser caches them)
+            imgs = page.evaluate("Array.from(document.images).map(i => [i.getAttribute('src'), i.complete && i.naturalWidth > 0])")
+            pngs = {hashlib.sha256(f.read_bytes()).hexdigest()[:32] + ".png" for f in (folder / "rep" / "figures").glob("*.png")}
+            assert len(imgs) >= 6 and all(src.startswith("/img/") and ok for src, ok in imgs), imgs
+            assert {src[5:] for src, _ in imgs} <= pngs
             v0 = page.evaluate("window.wbLive.version")
             s0 = page.evaluate("document.querySelector('.wb-viewer').wbViewer.model.D.outputs[0].terms[2].params[1]")
             rb = folder / "rb.toml"

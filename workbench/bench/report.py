@@ -7,6 +7,7 @@ base, which changes its hash: exactly the runs that use it (the fuzzy ones) are 
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
 import time
@@ -51,7 +52,6 @@ def live_suite(quick: bool) -> list[Figure]:
     own rebuild times for the same edits. Medians over repeats (1 with ``quick``, else 3)."""
     import json
     import os
-    import re
     import statistics
     import subprocess
     import sys
@@ -76,6 +76,7 @@ def live_suite(quick: bool) -> list[Figure]:
             rb = base / "rulebases" / "paper.toml"
             pattern = re.compile(r'(terms\.S = \{ shape = "trimf", params = \[0\.05, )([0-9.]+)(, 0\.25\] \})')
             page_preview, page_full, built_preview, built_full = [], [], [], []
+            cpu_preview, cpu_full = [], []
             with _browser() as page:
                 if page is None:
                     return [Figure("report_edit_to_reloaded_page", float("nan"), "s", "<= 1 s", None,
@@ -102,11 +103,13 @@ def live_suite(quick: bool) -> list[Figure]:
                     st = status()
                     page_full.append(seen.get("report", float("nan")))
                     built_full.append(float(st["seconds"]))
+                    cpu_full.append(float(st.get("cpu_s", float("nan"))))
                     if "preview" in seen:
                         page_preview.append(seen["preview"])
                     lines = _preview_lines(log)
                     if len(lines) > n0:
-                        built_preview.append(lines[-1])
+                        built_preview.append(lines[-1][0])
+                        cpu_preview.append(lines[-1][1])
         finally:
             proc.terminate()
             proc.wait(timeout=60)
@@ -119,9 +122,14 @@ def live_suite(quick: bool) -> list[Figure]:
                   f"{note}; the complete report reloaded in Chromium"),
            Figure("report_rerun_after_term_edit", med(built_full), "s", "<= 1 s", med(built_full) <= 1.0,
                   f"{note}; warm process, from the change seen to the complete report on disk")]
+    out.append(Figure("report_rerun_cpu_after_term_edit", med(cpu_full), "s", "", None,
+                      f"{note}; CPU seconds of the warm process and its figure workers for the complete rebuild "
+                      "(what the wall time would approach on an idle machine, less what runs in parallel)"))
     if built_preview:
         out.append(Figure("report_preview_after_term_edit", med(built_preview), "s", "<= 1 s", med(built_preview) <= 1.0,
                           f"{note}; warm process, from the change seen to the preview published"))
+        out.append(Figure("report_preview_cpu_after_term_edit", med(cpu_preview), "s", "", None,
+                          f"{note}; CPU seconds of the warm process for the preview"))
     return out
 
 
@@ -137,9 +145,15 @@ def _wait_url(log: Path, proc: "Any") -> str:
     raise RuntimeError("workbench report --serve did not start")
 
 
-def _preview_lines(log: Path) -> list[float]:
-    """The warm process's preview times so far (its log lines 'preview: X s after the change')."""
-    return [float(line.split()[1]) for line in log.read_text().splitlines() if line.startswith("preview: ")]
+def _preview_lines(log: Path) -> list[tuple[float, float]]:
+    """The warm process's preview (wall, CPU) times so far (its log lines 'preview: X s after the
+    change (Y s CPU; ...')."""
+    found = []
+    for line in log.read_text().splitlines():
+        m = re.match(r"preview: ([0-9.]+) s after the change \(([0-9.]+) s CPU", line)
+        if m:
+            found.append((float(m.group(1)), float(m.group(2))))
+    return found
 
 
 class _browser:

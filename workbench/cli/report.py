@@ -60,9 +60,10 @@ def _live(spec: Path, out: Path | None, serve: bool, port: int) -> None:
         if server is not None:
             server.publish(page)
         if page.kind == "report":
-            click.echo(f"report: {page.seconds:.2f} s after the change", err=True)
+            click.echo(f"report: {page.seconds:.2f} s after the change ({page.cpu_s:.2f} s CPU)", err=True)
         elif page.kind == "preview":
-            click.echo(f"preview: {page.seconds:.2f} s after the change ({len(page.pending)} part(s) still computing)", err=True)
+            click.echo(f"preview: {page.seconds:.2f} s after the change ({page.cpu_s:.2f} s CPU; {len(page.pending)} part(s) "
+                       "still computing)", err=True)
 
     live = LiveReport(spec, out, preview=serve, progress=lambda m: click.echo(m, err=True), publish=told)
     try:

@@ -50,6 +50,7 @@ class Published:
     seconds: float                  # from the start of the rebuild to this page
     pending: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
+    cpu_s: float = 0.0              # CPU time of this process and its reaped children (figure workers) meanwhile
 
 
 class LiveReport:
@@ -70,6 +71,7 @@ class LiveReport:
         self.cost: dict[tuple[str, str], float] = {}
         self.version = 0
         self.last: Published | None = None
+        self._cpu0 = _cpu()
         self._code = (run_code(), report_code())
 
     # -- what the process keeps ----------------------------------------------------------------
@@ -103,6 +105,7 @@ class LiveReport:
         from workbench.report.keys import report_code, run_code
 
         t0 = time.perf_counter()
+        self._cpu0 = _cpu()
         if (run_code(), report_code()) != self._code:
             return self._error(t0, ["the workbench's own code changed since this process started; restart "
                                     "`workbench report --serve` (or --watch) to build with it"])
@@ -188,11 +191,20 @@ class LiveReport:
                                        time.perf_counter() - t0, problems=problems))
 
     def _publish(self, page: Published) -> Published:
+        page.cpu_s = _cpu() - self._cpu0
         self.version = page.version
         self.last = page
         if self.publish is not None:
             self.publish(page)
         return page
+
+
+def _cpu() -> float:
+    """CPU seconds used so far by this process and its reaped children (a load-independent cost)."""
+    import os
+
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _with_figures(spec: Any, figures: list[str]) -> Any:

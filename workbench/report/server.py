@@ -5,17 +5,26 @@ standard library only (``http.server`` on threads).
 
 Routes: ``/`` (and ``/report.html``) the page, with the live script added; ``/events`` the event
 stream (``data: {"version": n, "kind": …}`` per page, a comment every 15 s to keep it open);
-``/status`` the current page's version, kind, pending parts and build time as JSON.
+``/status`` the current page's version, kind, pending parts and build time as JSON; ``/img/<sha256>.png``
+the page's figures. The page on disk embeds its figures as data URIs (it opens with no server);
+the served page names them by the hash of their bytes instead, so a reload after an edit
+transfers and decodes only the figures that changed (the others come from the browser's cache:
+the paper report's page goes from about 9.6 MB to under 1 MB).
 """
 
 from __future__ import annotations
 
+import base64
+import hashlib
 import json
+import re
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
 from workbench.report.widgets import asset
+
+_DATA_PNG = re.compile(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"')
 
 WAITING = ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>report: building</title></head>"
            "<body><p>The first build is running; this page shows the report as soon as it is there.</p></body></html>\n")
@@ -27,6 +36,8 @@ class LiveServer:
     def __init__(self, port: int = 8017, host: str = "127.0.0.1"):
         self._cond = threading.Condition()
         self.page: Any = None
+        self.served = ""                 # the current page as served: figures by URL
+        self.images: dict[str, bytes] = {}
         self.version = 0
         self.closed = False
         server = self
@@ -43,16 +54,18 @@ class LiveServer:
                     server.stream(self)
                 elif path == "/favicon.ico":
                     self._send(204, "image/x-icon", b"")
+                elif path.startswith("/img/") and path[5:] in server.images:
+                    self._send(200, "image/png", server.images[path[5:]], cache="max-age=31536000, immutable")
                 elif path == "/status":
                     self._send(200, "application/json", json.dumps(server.status()).encode("utf-8"))
                 else:
                     self._send(404, "text/plain; charset=utf-8", b"not found\n")
 
-            def _send(self, code: int, kind: str, body: bytes) -> None:
+            def _send(self, code: int, kind: str, body: bytes, cache: str = "no-store") -> None:
                 self.send_response(code)
                 self.send_header("Content-Type", kind)
                 self.send_header("Content-Length", str(len(body)))
-                self.send_header("Cache-Control", "no-store")
+                self.send_header("Cache-Control", cache)
                 self.end_headers()
                 self.wfile.write(body)
 
@@ -79,8 +92,19 @@ class LiveServer:
     def publish(self, page: Any) -> None:
         """Make ``page`` (a :class:`~workbench.report.live.Published`) the current one and tell
         every open page."""
+        images: dict[str, bytes] = {}
+
+        def by_url(m: re.Match[str]) -> str:
+            data = base64.b64decode(m.group(1))
+            name = hashlib.sha256(data).hexdigest()[:32] + ".png"
+            images[name] = data
+            return f'src="/img/{name}"'
+
+        served = _DATA_PNG.sub(by_url, page.html)
         with self._cond:
+            self.images = {**self.images, **images} if len(self.images) < 400 else {**images}
             self.page = page
+            self.served = served
             self.version = page.version
             self._cond.notify_all()
 
@@ -88,12 +112,13 @@ class LiveServer:
         p = self.page
         if p is None:
             return {"version": 0, "kind": "building", "pending": [], "seconds": None}
-        return {"version": p.version, "kind": p.kind, "pending": p.pending, "seconds": p.seconds, "problems": p.problems}
+        return {"version": p.version, "kind": p.kind, "pending": p.pending, "seconds": p.seconds, "cpu_s": p.cpu_s,
+                "problems": p.problems}
 
     def html(self) -> str:
         """The current page with the live script added."""
         p = self.page
-        text = WAITING if p is None else p.html
+        text = WAITING if p is None else self.served
         version, kind = (0, "building") if p is None else (p.version, p.kind)
         script = (f"<style>.wb-live{{position:fixed;right:.6em;bottom:.6em;background:#222;color:#fff;font-size:.8em;"
                   f"padding:.3em .6em;border-radius:3px;opacity:.85;z-index:10}}</style>"

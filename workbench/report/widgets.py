@@ -10,7 +10,6 @@ for ``report.md``, :func:`embed` the element itself for the HTML page.
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import re
@@ -40,9 +39,9 @@ class Widget:
         return f"@@widget:{self.id}@@"
 
 
-@functools.lru_cache(maxsize=None)
 def asset(name: str) -> str:
-    """The text of a static file (``player.js``, ``viewer.js``, ``live.js``, ``widgets.css``)."""
+    """The text of a static file (``player.js``, ``viewer.js``, ``live.js``, ``widgets.css``), read
+    each time (a few tens of kB), so a warm ``--serve`` process embeds the scripts as they are now."""
     return (STATIC / name).read_text(encoding="utf-8")
 
 
