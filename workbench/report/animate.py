@@ -115,11 +115,14 @@ def animate(run_dir: str | Path, out: str | Path, controllers: Sequence[str] = (
     world.plot(first["x_ref"], first["y_ref"], color="k", lw=0.9, ls=(0, (4, 3)), label="reference")
     from workbench.report.document import cusps
 
+    mid = 0.5 * float(first["x_ref"].min() + first["x_ref"].max())
     for tc in cusps(t, first["v_ref"].to_numpy(dtype=float)):
         k = int(np.argmin(np.abs(t - tc)))
-        world.plot(first["x_ref"].iloc[k], first["y_ref"].iloc[k], "o", mfc="none", mec="#b00", ms=10)
-        world.annotate(f"cusp t={tc:.2f} s", (first["x_ref"].iloc[k], first["y_ref"].iloc[k]), color="#b00", fontsize=8,
-                       xytext=(6, 6), textcoords="offset points")
+        at = (first["x_ref"].iloc[k], first["y_ref"].iloc[k])
+        world.plot(*at, "o", mfc="none", mec="#b00", ms=10)
+        right = float(at[0]) > mid       # label toward the middle, so it stays inside the axes
+        world.annotate(f"cusp t={tc:.2f} s", at, color="#b00", fontsize=8, xytext=(-6 if right else 6, 6),
+                       textcoords="offset points", ha="right" if right else "left")
     xs = np.concatenate([first["x_ref"].to_numpy(float)] + [r["x"].to_numpy(float) for r in runs.values()])
     ys = np.concatenate([first["y_ref"].to_numpy(float)] + [r["y"].to_numpy(float) for r in runs.values()])
     pad = 1.5 * robot.axle_length
