@@ -15,6 +15,7 @@ from typing import Any, Callable
 from workbench.files import check_writable_dir, sha256_file, write_text_atomic
 from workbench.manifest import library_versions, platform_info
 from workbench.report.spec import LoadedSpec, load_spec
+from workbench.report.widgets import plain
 
 
 @dataclass
@@ -55,7 +56,7 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     tmp = staging(out)   # named after this process; stale ones of killed reports are removed
     try:
         files = write_report(tmp, spec, planned, runs_df, steps_df, progress, out if out.is_dir() else None)
-        _swap(tmp, out)
+        swap(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -65,7 +66,7 @@ def build_report(spec_path: str | Path, out: str | Path | None = None,
     return outcome
 
 
-def _swap(tmp: Path, out: Path) -> None:
+def swap(tmp: Path, out: Path) -> None:
     """Replace ``out`` by the finished ``tmp`` folder (rename; the old one is removed after)."""
     old = None
     if out.exists():
@@ -77,25 +78,34 @@ def _swap(tmp: Path, out: Path) -> None:
 
 
 def write_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: Any, steps_df: Any,
-                 progress: Callable[[str], None] | None, previous: Path | None = None) -> list[str]:
+                 progress: Callable[[str], None] | None, previous: Path | None = None, mode: str = "defer",
+                 banner: str = "", head: str = "") -> list[str]:
     """Write every file of the report into ``folder`` (reusing unchanged figures of the report in
-    ``previous``); returns their names."""
+    ``previous``; the figures to draw are drawn in parallel, see
+    :class:`~workbench.report.artifacts.Artifacts` for ``mode``); returns their names. ``banner``
+    (HTML) opens the page, ``head`` goes into its head."""
     from workbench.report import document
     from workbench.report.artifacts import Artifacts
     from workbench.results import write_csv
 
-    write_csv(steps_df, folder / "steps.csv")
-    write_csv(runs_df, folder / "runs.csv")
+    art = Artifacts(folder, previous, mode)
+    if mode != "skip":     # a preview is never a report on disk: its runs need no files
+        write_csv(steps_df, folder / "steps.csv")
+        write_csv(runs_df, folder / "runs.csv")
+        art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
     if progress:
         progress("tables and figures")
-    art = Artifacts(folder, previous)
-    art.record("results", ["steps.csv", "runs.csv"])   # the next report reuses runs only if these are unchanged
-    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress)
+    widgets: list[Any] = []
+    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
     md = document.markdown_report(spec, planned, sections)
-    write_text_atomic(folder / "report.md", md)
-    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title))
+    if mode != "skip":
+        art.finish(progress)
+    write_text_atomic(folder / "report.md", plain(md, widgets))
+    write_text_atomic(folder / "report.html", document.html_report(md, folder, spec.spec.report.title, widgets,
+                                                                   head=head, banner=banner))
     write_text_atomic(folder / "manifest.json",
-                      json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": art.reused},
+                      json.dumps({**manifest(spec, planned), "artifacts": art.made, "artifacts_reused": sorted(art.reused),
+                                  **({"artifacts_pending": sorted(n for n, _, _, _ in art.pending)} if art.pending else {})},
                                  indent=2, sort_keys=True, default=str) + "\n")
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
 

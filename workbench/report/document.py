@@ -3,9 +3,7 @@ the self-contained HTML page (figures embedded as data URIs, opens from disk wit
 
 from __future__ import annotations
 
-import base64
-import html
-import re
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +13,10 @@ from workbench.report import figures as F
 from workbench.report import tables as T
 from workbench.report import extras
 from workbench.report.artifacts import Artifacts
+from workbench.report.player import player
 from workbench.report.spec import LoadedSpec
+from workbench.report.page import anchor, html_report  # noqa: F401  (html_report: the page of every report)
+from workbench.report.widgets import Widget
 
 Section = tuple[str, str]
 
@@ -35,8 +36,20 @@ def cusp_times(loaded: Any, below: float = 0.01) -> list[float]:
 
     ref = loaded.reference()
     n = loaded.scenario.n_steps
-    v = np.abs(np.asarray(ref.v, dtype=float))[:n]
-    t = np.asarray(ref.t, dtype=float)[:n]
+    return cusps(np.asarray(ref.t, dtype=float)[:n], np.asarray(ref.v, dtype=float)[:n], below)
+
+
+def cusps(t: Any, v: Any, below: float = 0.01) -> list[float]:
+    """Times [s] of the local minima of |v| below ``below`` [m/s] in the samples ``t``, ``v``.
+
+    Examples
+    --------
+    >>> cusps([0.0, 1.0, 2.0, 3.0], [0.5, 0.001, 0.4, 0.5])
+    [1.0]
+    """
+    import numpy as np
+
+    v = np.abs(np.asarray(v, dtype=float))
     k = [i for i in range(1, len(v) - 1) if v[i] < below and v[i] <= v[i - 1] and v[i] <= v[i + 1]]
     return [float(t[i]) for i in k]
 
@@ -46,6 +59,33 @@ def _pair(spec: LoadedSpec, planned: list[Any]) -> list[str]:
     labels = [r.label for r in planned]
     wanted = list(spec.spec.verdict.controllers) or list(spec.spec.paper.table4)
     return [w for w in wanted if w in labels][:2]
+
+
+def _drawn(make: Any, args: tuple[Any, ...], folder: Path, name: str) -> list[str]:
+    """Draw ``make(*args)`` and save it as the report's figure ``name`` (a queued artifact's draw)."""
+    return F.save(make(*args), folder, name)
+
+
+def _study_part(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any], r: Any, scenario: str, ver: Any,
+                progress: Any, stems: Any) -> tuple[str, str]:
+    """(key, table) of one controller's start-pose study, ``tables/start_poses_<scenario>_<label>.csv``:
+    keyed by its own run key and the grid, so editing one controller's rule base recomputes only its
+    half of the study."""
+    from workbench.report import verdict as V
+    from workbench.report.keys import fingerprint
+    from workbench.report.runs import build
+
+    stem = stems("start_poses", scenario, r.label)
+    rel = f"tables/{stem}.csv"
+    grid = ver.model_dump(include={"approach_s", "distances", "bearings_deg", "headings_deg"})
+    key = art.key("start_pose_study", r.key, grid, code=fingerprint(("workbench.report.verdict",)))
+
+    def draw() -> list[str]:
+        V.write(folder, stem, V.study(planned, scenario, [r.label], ver, lambda q: build(q, spec), progress))
+        return [rel]
+
+    art.make(stem, key, draw)
+    return key, rel
 
 
 def _grid_text(v: Any) -> str:
@@ -58,15 +98,17 @@ def _grid_text(v: Any) -> str:
 
 
 def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts,
-             progress: Any = None) -> list[Section]:
+             progress: Any = None, widgets: list[Widget] | None = None) -> list[Section]:
     """Write tables and figures into ``folder`` (reusing unchanged figures through ``art``) and
-    return the report's sections."""
+    return the report's sections; the interactive parts (run players, rule viewers) are appended
+    to ``widgets`` and stand as markers in the sections' text."""
     from workbench.report import verdict as V
     from workbench.report import narrative as N
     from workbench.report.labels import command, display_names
 
     rep = spec.spec.report
     ver = spec.spec.verdict
+    widgets = widgets if widgets is not None else []
     stems = FileNames()     # scenario names and labels become parts of file names: safe, distinct
     tabdir = folder / "tables"
     tabdir.mkdir(parents=True, exist_ok=True)
@@ -85,18 +127,21 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
         from workbench.report.runs import build
 
         for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
-            keys = [r.key for r in planned if r.scenario.name == name and r.label in pair]
             stem = stems("start_poses", name)
             csv = f"tables/{stem}.csv"
+            parts = [_study_part(art, folder, spec, planned, r, name, ver, progress, stems)
+                     for lab in pair for r in planned if r.scenario.name == name and r.label == lab]
 
-            def draw(name: str = name, csv: str = csv, stem: str = stem) -> list[str]:
-                table = V.study(planned, name, pair, ver, lambda r: build(r, spec), progress)
+            def draw(name: str = name, csv: str = csv, stem: str = stem, parts: list[tuple[str, str]] = parts) -> list[str]:
+                import pandas as pd
+
+                table = pd.concat([pd.read_csv(folder / f) for _, f in parts], ignore_index=True)
                 V.write(folder, stem, table)
                 own = V.own_start(by_name[name])
                 paper_vals = spec.spec.paper.table4 if name == paper_scn else {}
                 return [csv, *F.save(V.figure(table, names, name, ver.approach_s, paper_vals, own), folder, stem)]
 
-            files = art.make(stem, art.key("start_poses", keys, pair, ver.model_dump()), draw)
+            files = art.make(stem, art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump()), draw)
             import pandas as pd
 
             studies[name] = pd.read_csv(folder / csv)
@@ -158,15 +203,20 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                  f"(direction `{sc.trajectory.direction}`); Ts = {sc.simulation.ts:g} s, {sc.simulation.duration:g} s; "
                  f"start pose {tuple(sc.initial.pose)}; S_max = {sc.robot.s_max:g} m/s, Ω_max = {sc.robot.omega_max:g} rad/s, "
                  f"β_max = {sc.robot.max_wheel_acceleration:g} m/s²."]
+        if len(part):
+            w = player(f"player-{len(widgets)}", name, part, names, sc.robot, cusp_times(by_name[name]))
+            widgets.append(w)
+            lines.append(w.marker)
         if "errors" in rep.figures:
             stem = stems("errors", name)
             files = art.make(stem, art.key("errors", all_keys, names),
-                             lambda: F.save(F.figure_errors(part, name, names), folder, stem))
+                             partial(_drawn, F.figure_errors, (part, name, names), folder, stem), F.saved(stem))
             lines += _pngs(files, f"position error on {name}")
         if "compute_time" in rep.figures:
             stem = stems("compute_time", name)
             files = art.make(stem, art.key("compute_time", all_keys, names),
-                             lambda: F.save(F.figure_compute_time(part, name, sc.simulation.ts, names), folder, stem))
+                             partial(_drawn, F.figure_compute_time, (part, name, sc.simulation.ts, names), folder, stem),
+                             F.saved(stem))
             lines += _pngs(files, f"compute time on {name}")
         for r in mine:
             run = runs_of[r.label]
@@ -174,17 +224,18 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
             if "paths" in rep.figures:
                 stem = stems("path", name, r.label)
                 files = art.make(stem, art.key("path", r.key, shown),
-                                 lambda: F.save(F.figure_path(run, shown, name), folder, stem))
+                                 partial(_drawn, F.figure_path, (run, shown, name), folder, stem), F.saved(stem))
                 lines += _pngs(files, f"path of {shown} on {name}")
             if "commands" in rep.figures:
                 stem = stems("commands", name, r.label)
                 files = art.make(stem, art.key("commands", r.key, shown),
-                                 lambda: F.save(F.figure_commands(run, shown, name, sc.robot.s_max, sc.robot.omega_max),
-                                                folder, stem))
+                                 partial(_drawn, F.figure_commands, (run, shown, name, sc.robot.s_max, sc.robot.omega_max),
+                                         folder, stem),
+                                 F.saved(stem))
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems))
+    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems, widgets))
     if "stability" in rep.figures:
         out.extend(extras.stability_sections(spec, planned, folder, art, steps, names, stems))
 
@@ -230,41 +281,8 @@ def markdown_report(spec: LoadedSpec, planned: list[Any], sections: list[Section
     head = [f"# {rep.title}", "", rep.description, "",
             f"Spec: `{spec.path.name}` · seed {rep.seed} · data: `steps.csv`, `runs.csv`, `tables/*.csv` · "
             "provenance: `manifest.json`.", ""]
-    toc = [f"- [{title}](#{_anchor(title)})" for title, _ in sections]
+    toc = [f"- [{title}](#{anchor(title)})" for title, _ in sections]
     body = []
     for title, text in sections:
         body += [f"## {title}", "", text, ""]
     return "\n".join(head + ["## Contents", "", *toc, ""] + body)
-
-
-def _anchor(title: str) -> str:
-    return re.sub(r"[^a-z0-9 -]", "", title.lower()).strip().replace(" ", "-")
-
-
-_CSS = """body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;
-line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:.85em;display:block;overflow-x:auto;max-width:100%}th,td{border:1px solid #ccc;
-padding:.3em .6em}th{background:#f3f3f3}td code{overflow-wrap:anywhere}
-img{max-width:100%;height:auto;display:block;margin:.5em 0;border:1px solid #eee}
-p,li{overflow-wrap:anywhere}
-p:has(> img){display:inline-block;width:49%;margin:0 .5% 0 0;vertical-align:top}code{background:#f5f5f5;padding:0 .2em}
-h2{border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:2em}
-@media (max-width:800px){body{margin:1em auto;padding:0 .6em}p:has(> img){display:block;width:100%;margin:0}}"""
-
-
-def html_report(md: str, folder: Path, title: str) -> str:
-    """Render the Markdown with markdown-it and embed every figure as a PNG data URI."""
-    from markdown_it import MarkdownIt
-
-    renderer = MarkdownIt("commonmark", {"html": False}).enable("table")
-    body = renderer.render(md)
-
-    def embed(match: re.Match[str]) -> str:
-        path = folder / html.unescape(match.group(1))
-        data = base64.b64encode(path.read_bytes()).decode("ascii")
-        return f'src="data:image/png;base64,{data}"'
-
-    body = re.sub(r'src="([^":]+\.png)"', embed, body)
-    body = re.sub(r"<h2>(.*?)</h2>",
-                  lambda m: f'<h2 id="{_anchor(html.unescape(re.sub(r"<[^>]+>", "", m.group(1))))}">{m.group(1)}</h2>', body)
-    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style></head><body>\n{body}\n</body></html>\n")

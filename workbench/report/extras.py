@@ -10,15 +10,15 @@ from typing import Any
 Section = tuple[str, str]
 
 
-def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any, stems: Any) -> list[Section]:
+def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str], art: Any, stems: Any,
+                   widgets: list[Any] | None = None) -> list[Section]:
     """Membership-function and control-surface figures of every rule base in the report (file
-    names from ``stems``, the report's :class:`~workbench.files.FileNames`)."""
+    names from ``stems``, the report's :class:`~workbench.files.FileNames`), and its rule and
+    surface viewer (appended to ``widgets`` when given)."""
     if "membership" not in wanted and "control_surfaces" not in wanted:
         return []
-    from workbench.files import sha256_file
     from workbench.fuzzy.io import load
-    from workbench.fuzzy.inspection import figure_data
-    from workbench.report.fuzzy_plots import write_figures
+    from workbench.report.fuzzy_plots import report_figures
 
     from workbench.controllers.registry import get
 
@@ -30,23 +30,16 @@ def fuzzy_sections(spec: Any, planned: list[Any], folder: Path, wanted: list[str
     paths = list(dict.fromkeys(paths))
     out: list[Section] = []
     for path in paths:
-        def draw(path: str = path) -> list[str]:
-            rb = load(path)
-            data = figure_data(rb)
-            if "membership" not in wanted:
-                data.variables = []
-            if "control_surfaces" not in wanted:
-                data.curves, data.matrices = [], []
-            data.firing = []
-            units = {**{n: v.unit for n, v in rb.inputs.items()}, **{n: v.unit for n, v in rb.outputs.items()}}
-            pngs = write_figures(data, folder / "figures", svg=True, units=units, names=stems, owner=str(path))
-            return [str(q.relative_to(folder)) for p in pngs for q in (p, p.with_suffix(".svg"))]
-
-        files = art.make(stems("fuzzy", Path(path).stem, owner=str(path)), art.key("fuzzy", sha256_file(path), sorted(wanted)), draw)
+        files = report_figures(art, folder, load(path), wanted, stems, str(path))
         name, description = _title(path, load)
         lines = [f"Rule base `{Path(path).name}` ({name}): {description}",
                  "The paper's membership-function figures are not available: these shapes are ours (see the "
                  "comments in the rule-base file for the criteria that chose them)."]
+        if widgets is not None:
+            from workbench.report.viewer import rule_viewer
+
+            widgets.append(rule_viewer(load(path), f"viewer-{len(widgets)}"))
+            lines.append(widgets[-1].marker)
         lines += [f"![{Path(f).stem}]({f})" for f in files if f.endswith(".png")]
         out.append((f"Fuzzy rule base `{Path(path).stem}`: membership functions and control curves", "\n\n".join(lines)))
     return out

@@ -3,7 +3,9 @@ then reuse each run whose key is unchanged from the previous output and compute 
 
 A run's key is the SHA-256 of everything that determines it: the scenario file's bytes (and a
 CSV trajectory's), the controller type and options with every referenced file replaced by the
-hash of its bytes, and the versions of the workbench and of the numeric libraries.
+hash of its bytes, the versions of the numeric libraries, and the fingerprint of the workbench
+code a run executes (:func:`workbench.report.keys.run_code`: the simulation loop, scenarios and
+controllers with all they import; an edit of the report layer or the CLI recomputes no run).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from workbench.controllers import Controller, ControllerContext, factory
 from workbench.files import sha256_file, sha256_text
@@ -60,7 +62,9 @@ def run_key(loaded: LoadedScenario, ctype: str, options: dict[str, Any]) -> str:
     if isinstance(traj, CsvTrajectory) and loaded.path is not None:
         csv = (loaded.path.parent / traj.path)
         extra = sha256_file(csv) if csv.is_file() else ""
-    versions = {k: v for k, v in library_versions().items()}
+    from workbench.report.keys import run_code
+
+    versions = {**library_versions(), "workbench_code": run_code()}
     payload = {"scenario": loaded.sha256, "csv": extra, "type": ctype, "options": opts, "files": files, "versions": versions}
     return sha256_text(json.dumps(payload, sort_keys=True, default=str))[:20]
 
@@ -74,10 +78,13 @@ class Plan:
     old_steps: "pd.DataFrame | None"
 
 
-def plan(spec: "LoadedSpec", out: Path) -> Plan:
+def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None,
+         defer: "Callable[[PlannedRun], bool] | None" = None) -> Plan:
     """Load every scenario, key every run, mark the runs the previous report in ``out`` already
-    holds, and build the controllers of all others — so every input problem surfaces before any
-    run starts. Reused runs need no controller: their key proves their inputs are unchanged."""
+    holds (or, given ``known``, the runs whose keys it holds: a warm process's own results; the
+    previous report is then not read), and build the controllers of all others — so every input
+    problem surfaces before any run starts (except the runs ``defer`` names: they are built when
+    they run). Reused runs need no controller: their key proves their inputs are unchanged."""
     from workbench.errors import InputError, Problem, unknown_name
 
     problems: list[Problem] = []
@@ -96,8 +103,8 @@ def plan(spec: "LoadedSpec", out: Path) -> Plan:
             problems.append(Problem(str(spec.path), f"verdict.scenarios[{i}]", unknown_name("scenario", name, names)))
     if problems:
         raise InputError(problems)
-    old_runs, old_steps = previous_runs(out)
-    reusable: dict[str, str] = {}
+    old_runs, old_steps = previous_runs(out) if known is None else (None, None)
+    reusable: dict[str, Any] = dict(known or {})
     if old_runs is not None and old_steps is not None and "cache_key" in old_runs.columns:
         ok = old_runs[old_runs["status"].astype(str) == "ok"]
         reusable = dict(zip(ok["cache_key"].astype(str), ok["run_id"].astype(str)))
@@ -107,7 +114,7 @@ def plan(spec: "LoadedSpec", out: Path) -> Plan:
             options = spec.options(c)
             r = PlannedRun(loaded, c, c.name, options, run_key(loaded, c.type, options))
             r.reused = r.key in reusable
-            if not r.reused:
+            if not r.reused and not (defer is not None and defer(r)):
                 try:
                     build(r, spec)
                 except InputError as exc:
@@ -142,15 +149,29 @@ def previous_runs(out: Path) -> tuple["pd.DataFrame | None", "pd.DataFrame | Non
         return None, None
 
 
-def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
-    """Copy reused runs from the previous report and simulate the rest; returns (runs, steps)."""
+def execute(p: Plan, progress: Callable[[str], None] | None = None,
+            cache: "dict[str, tuple[pd.DataFrame, pd.DataFrame]] | None" = None,
+            skip: "Callable[[PlannedRun], bool] | None" = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """Copy reused runs from the previous report (or from ``cache``: run key → its rows of runs and
+    steps, which every computed run is added to) and simulate the rest, except the runs ``skip``
+    says to leave out (they are left out of the result); returns (runs, steps)."""
+    from workbench.report.keys import run_code
     from workbench.results import runs_frame, steps_frame
 
     run_frames, step_frames = [], []
     ids = {}
     if p.old_runs is not None:
         ids = dict(zip(p.old_runs["cache_key"].astype(str), p.old_runs["run_id"].astype(str)))
+    done = []
     for i, r in enumerate(p.runs, 1):
+        if cache is not None and r.key in cache:
+            run_frames.append(cache[r.key][0].assign(controller=r.label))
+            step_frames.append(cache[r.key][1].assign(controller=r.label))
+            done.append(r)
+            continue
+        if skip is not None and skip(r):
+            continue
+        done.append(r)
         if r.reused and p.old_runs is not None and p.old_steps is not None:
             old_id = ids[r.key]
             run_frames.append(p.old_runs[p.old_runs["run_id"].astype(str) == old_id].assign(controller=r.label))
@@ -161,13 +182,16 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None) -> tuple["pd
         if progress:
             progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
         res = simulate(r.scenario, build(r), r.scenario.reference())
-        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type})
+        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type,
+                                                                 "version_workbench_code": run_code()})
         r.result = res
         run_frames.append(runs_frame([res]))
         step_frames.append(steps_frame([res]))
+        if cache is not None:
+            cache[r.key] = (run_frames[-1], step_frames[-1])
     runs_df = _concat(run_frames)
     steps_df = _concat(step_frames)
-    runs_df["reused"] = [r.reused for r in p.runs]
+    runs_df["reused"] = [r.reused for r in done]
     return runs_df, steps_df
 
 
@@ -176,5 +200,5 @@ def _concat(frames: list["pd.DataFrame"]) -> "pd.DataFrame":
 
     from workbench.results import apply_dtypes
 
-    plain = [f.astype({c: str for c in ("run_id", "controller", "scenario") if c in f.columns}) for f in frames]
-    return apply_dtypes(pd.concat(plain, ignore_index=True))
+    whole = pd.concat(frames, ignore_index=True)       # one cast after the concat: a copy per frame costs more
+    return apply_dtypes(whole.astype({c: str for c in ("run_id", "controller", "scenario") if c in whole.columns}))
