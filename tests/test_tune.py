@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from workbench.cli import cli
 from workbench.errors import InputError
 from workbench.files import parse_toml
-from workbench.fuzzy.definition import loads
+from workbench.fuzzy.io import loads
 from workbench.fuzzy.membership import param_problem
 from workbench.tune.space import make_space
 from workbench.tune.spec import read_spec

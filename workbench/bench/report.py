@@ -59,8 +59,7 @@ def live_suite(quick: bool) -> list[Figure]:
     with tempfile.TemporaryDirectory(prefix="wb-bench-live-") as tmp:
         base = Path(tmp)
         for folder in ("scenarios", "rulebases", "settings", "reports"):
-            if (ROOT / folder).is_dir():
-                shutil.copytree(ROOT / folder, base / folder, ignore=shutil.ignore_patterns("*/", "paper"))
+            shutil.copytree(shipped_folder(folder), base / folder, ignore=shutil.ignore_patterns("*/", "paper"))
         log = base / "serve.log"
         env = dict(os.environ, PYTHONWARNINGS="ignore")
         proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", "reports/paper.toml", "--out", "out",

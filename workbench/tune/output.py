@@ -123,7 +123,7 @@ def _tuned_options(outcome: Outcome, options: dict[str, Any], lines: list[str]) 
 
 def write_outputs(outcome: Outcome, out: Path, pool: Pool) -> list[Path]:
     """Write every output of a finished study into ``out`` (see the module docstring)."""
-    from workbench.fuzzy.definition import loads
+    from workbench.fuzzy.io import loads
     from workbench.fuzzy.io import rewrite
     from workbench.report.grade_plots import png_bytes
     from workbench.report.tuning import figure_convergence
