@@ -45,14 +45,17 @@ def package_dir() -> Path:
 
 def default_out(command: str, name: str) -> Path:
     """The default output folder of ``command`` for an input named ``name`` (see the module
-    docstring), as an absolute path under the current working directory.
+    docstring), as an absolute path under the current working directory. ``name`` is a user's
+    name and is made safe here (:func:`workbench.files.slug`), so no name leads elsewhere.
 
     Examples
     --------
     >>> default_out("stability", "paper").relative_to(Path.cwd()).as_posix()
     'runs/paper/stability'
     """
-    return Path.cwd().joinpath(*(part.format(name=name) for part in DEFAULTS[command]))
+    from workbench.files import slug
+
+    return Path.cwd().joinpath(*(part.format(name=slug(name)) for part in DEFAULTS[command]))
 
 
 def checked_out(command: str, name: str, out: str | Path | None, source: str = "argument --out") -> Path:

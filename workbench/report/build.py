@@ -30,10 +30,9 @@ class ReportOutcome:
 
 def default_out(spec: LoadedSpec) -> Path:
     """``reports/<spec name>/`` under the current working directory (:mod:`workbench.outputs`)."""
-    from workbench.files import slug
     from workbench.outputs import default_out as default
 
-    return default("report", slug(spec.name))
+    return default("report", spec.name)
 
 
 def build_report(spec_path: str | Path, out: str | Path | None = None,

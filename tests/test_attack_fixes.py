@@ -1,0 +1,86 @@
+"""Regression tests of the defects the attack re-run (``tools/attack.py``) found on merged main.
+
+Each test reproduces the harness case's input (named in its docstring) and checks the behaviour
+against what the input itself implies: the path a hostile name points at stays empty, a spec's
+columns are distinct, a problem count equals the number of bad keys written, and so on.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT, run_cli
+from workbench.check import check_files
+from workbench.errors import InputError
+from workbench.files import slug
+from workbench.outputs import default_out
+
+SCEN = """name = "s"
+[trajectory]
+name = "paper_eq30"
+[simulation]
+ts = 0.1
+duration = 3.0
+[initial]
+pose = [1.1, 0.8, 0.0]
+wheel_speeds = [0.0, 0.0]
+[robot]
+wheel_radius = 0.02
+axle_length = 0.07692307692307693
+max_wheel_speed = 25.0
+max_wheel_acceleration = 3.0
+"""
+
+
+def _sweep(tmp: Path, axes: str) -> Path:
+    (tmp / "s.toml").write_text(SCEN, encoding="utf-8")
+    spec = tmp / "w.toml"
+    spec.write_text(f'name = "w"\nscenario = "s.toml"\ncontrollers = ["kanayama"]\n{axes}', encoding="utf-8")
+    return spec
+
+
+def _errors(*paths: Path) -> list[str]:
+    _, errors = check_files(list(paths))
+    return [str(p) for p in errors]
+
+
+# ---------------------------------------------------------------- names-report-abs
+
+@pytest.mark.parametrize("name", ["/any/absolute/ABSOLUTE", "../../../escaped", "a/b", "..", "CON"])
+def test_default_output_folders_never_leave_the_current_folder(name, tmp_path, monkeypatch):
+    """Every command's default folder is made from the user's name by one rule: under the
+    current folder, with the name as exactly one safe path component."""
+    monkeypatch.chdir(tmp_path)
+    for command in ("report", "run", "stability", "sweep", "grade"):
+        out = default_out(command, name)
+        assert out.is_relative_to(tmp_path)
+        assert slug(name) in out.parts and name not in out.parts
+        assert ".." not in out.relative_to(tmp_path).parts
+
+
+def test_report_named_with_an_absolute_path_writes_under_the_current_folder(tmp_path):
+    """`workbench report SPEC` (no --out) with `[report] name = "<abs path>"` used to write a whole
+    report at that absolute path."""
+    target = tmp_path / "canary" / "ABSOLUTE"
+    spec = tmp_path / "r.toml"
+    spec.write_text(f"""[report]
+name = "{target}"
+title = "t"
+scenarios = ["{ROOT / 'scenarios' / 'paper.toml'}"]
+metrics = ["total_error"]
+tables = ["metrics"]
+figures = []
+
+[[controllers]]
+label = "k"
+type = "kanayama"
+""", encoding="utf-8")
+    work = tmp_path / "work"
+    work.mkdir()
+    res = run_cli("report", str(spec), cwd=work)
+    assert res.returncode == 0, res.stderr
+    assert not target.exists() and not target.parent.exists()
+    assert (work / "reports" / slug(str(target)) / "report.md").is_file()
+
