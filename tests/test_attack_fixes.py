@@ -84,3 +84,31 @@ type = "kanayama"
     assert not target.exists() and not target.parent.exists()
     assert (work / "reports" / slug(str(target)) / "report.md").is_file()
 
+
+# ---------------------------------------------------------------- grid-folder-runs-report-only
+
+def test_report_only_refuses_a_runs_csv_without_the_sweeps_columns(tmp_path):
+    """A runs.csv replaced by another file: `--report-only` gave `KeyError: 'status'`."""
+    spec = _sweep(tmp_path, '[[axes]]\nlocation = "start.distance"\nvalues = [0.0, 0.5]\n')
+    out = tmp_path / "out"
+    assert run_cli("sweep", str(spec), "-o", str(out), "--workers", "1", "--no-report").returncode == 0
+    (out / "runs.csv").write_text("garbage,header\n1,2\n", encoding="utf-8")
+    res = run_cli("sweep", str(spec), "-o", str(out), "--report-only")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {out / 'runs.csv'}: line 1: lacks the columns run_id")
+    assert not (out / "report.md").exists()
+
+
+def test_report_only_refuses_runs_that_do_not_parse(tmp_path):
+    from workbench.sweep.report import write_report
+
+    spec = _sweep(tmp_path, '[[axes]]\nlocation = "start.distance"\nvalues = [0.0, 0.5]\n')
+    out = tmp_path / "out"
+    assert run_cli("sweep", str(spec), "-o", str(out), "--workers", "1", "--no-report").returncode == 0
+    header = (out / "runs.csv").read_text(encoding="utf-8").splitlines()[0]
+    (out / "runs.csv").write_text(header + "\n" + '"unclosed,1,2\n' * 3, encoding="utf-8")
+    with pytest.raises(InputError) as err:
+        write_report(out)
+    assert str(err.value.problems[0]).startswith(f"{out / 'runs.csv'}: cannot be read as this sweep's results")
+

@@ -22,6 +22,25 @@ from workbench.sweep.store import MANIFEST, load_runs, read_manifest
 _NEEDED = {"name": str, "spec": str, "spec_sha256": str, "seed": int, "tasks": int, "axes": list, "report": dict}
 
 
+def _load_checked(folder: Path, fmt: str, man: dict[str, Any]) -> Any:
+    """The runs of ``folder``, refused (located) if the results do not parse or lack the columns
+    ``sweep.json`` records (a runs.csv replaced or damaged by hand)."""
+    import pandas as pd
+
+    where = folder / ("runs.csv" if fmt == "csv" else "runs")
+    try:
+        runs = load_runs(folder, fmt)
+    except (ValueError, OSError, pd.errors.ParserError) as exc:
+        raise InputError(Problem(str(where), "", f"cannot be read as this sweep's results ({str(exc).splitlines()[0][:200]}); "
+                                 "run the sweep again (--force)")) from None
+    needed = man.get("columns") if isinstance(man.get("columns"), list) else ["run_id", "status"]
+    missing = [c for c in needed if isinstance(c, str) and c not in runs.columns] if len(runs.columns) else []
+    if missing:
+        raise InputError(Problem(str(where), "line 1" if fmt == "csv" else "", f"lacks the columns {', '.join(missing[:5])}"
+                                 f"{' …' if len(missing) > 5 else ''} that sweep.json records; run the sweep again (--force)"))
+    return runs
+
+
 def _markdown(df: Any, floatfmt: str = ".4g") -> str:
     """A DataFrame as a Markdown table (no extra dependency)."""
     cols = [str(c) for c in df.columns]
@@ -78,7 +97,7 @@ def write_report(folder: str | Path, spec: Any = None) -> list[Path]:
     rep = validate(ReportSpec, man["report"], f"{folder / MANIFEST}: report").model_dump(mode="json")
     if not all(isinstance(a, dict) and isinstance(a.get("column"), str) for a in man["axes"]):
         raise InputError(Problem(str(folder / MANIFEST), "axes", "each axis needs a 'column'; run the sweep again (--force)"))
-    runs = load_runs(folder, fmt)
+    runs = _load_checked(folder, fmt, man)
     if runs.empty:
         runs = pd.DataFrame(columns=["run_id", "controller", "status", "error"])
     ok = runs[runs["status"] == "ok"]
