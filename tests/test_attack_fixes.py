@@ -112,3 +112,26 @@ def test_report_only_refuses_runs_that_do_not_parse(tmp_path):
         write_report(out)
     assert str(err.value.problems[0]).startswith(f"{out / 'runs.csv'}: cannot be read as this sweep's results")
 
+
+# ---------------------------------------------------------------- grid-label-dup (and a label named like a column)
+
+def test_two_axes_with_one_column_are_refused(tmp_path):
+    spec = _sweep(tmp_path, '[[axes]]\nlocation = "start.distance"\nlabel = "a"\nvalues = [1.0]\n'
+                            '[[axes]]\nlocation = "start.bearing"\nlabel = "a"\nvalues = [1.0]\n')
+    assert _errors(spec) == [f"{spec}: axes[1].label: column 'a' is also axes[0]'s; give each axis its own label"]
+
+
+@pytest.mark.parametrize("label", ["status", "run_id", "total_error", "x0", "version_numpy", "params"])
+def test_an_axis_column_that_every_sweep_writes_is_refused(label, tmp_path):
+    """An axis labelled `status` overwrote the run's status in runs.csv (the row is built from the
+    fixed columns, then the axis values, then the metrics and scenario values)."""
+    spec = _sweep(tmp_path, f'[[axes]]\nlocation = "start.distance"\nlabel = "{label}"\nvalues = [1.0]\n')
+    assert _errors(spec) == [f"{spec}: axes[0].label: column '{label}' is one every sweep writes itself; "
+                             "give the axis another label"]
+
+
+def test_an_axis_may_name_the_scenario_column_it_sets(tmp_path):
+    """sweeps/sampling_time.toml: `scenario.simulation.ts` labelled `ts` (the value recorded there is the same)."""
+    spec = _sweep(tmp_path, '[[axes]]\nlocation = "scenario.simulation.ts"\nlabel = "ts"\nvalues = [0.05, 0.1]\n')
+    assert _errors(spec) == []
+

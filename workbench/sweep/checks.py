@@ -14,7 +14,8 @@ from workbench.metrics import UNITS
 from workbench.results import RUN_ID_COLUMNS
 from workbench.sweep.spec import MAX_RUNS, Axis, LoadedSpec, axis_problems
 
-__all__ = ["MAX_RUNS", "axis_problems", "axis_size", "axis_values", "count_runs", "fixed_columns", "report_problems"]
+__all__ = ["MAX_RUNS", "axis_problems", "axis_size", "axis_values", "column_problems", "count_runs", "fixed_columns",
+           "report_problems"]
 
 #: Metric columns every runs.csv of a sweep has, in order.
 METRIC_COLUMNS = tuple(UNITS)
@@ -26,6 +27,26 @@ def fixed_columns(axis_columns: list[str]) -> list[str]:
     """The runs.csv columns of a sweep with these axis columns, before ``params`` and the versions."""
     return list(dict.fromkeys([*RUN_ID_COLUMNS, "point", "sample", "wall_time_s", *axis_columns, *METRIC_COLUMNS,
                                *SCENARIO_COLUMNS, *Disturbance().meta()]))
+
+
+def column_problems(spec: LoadedSpec, source: str) -> list[Problem]:
+    """Each axis names its own runs.csv column: two axes with one column, or an axis column that is
+    one of the columns every sweep writes (``status``, a metric ...), would lose values silently.
+    A scenario column is allowed for the axis that sets that very value (``scenario.simulation.ts``
+    labelled ``ts``): the run records the same value there."""
+    reserved = set(fixed_columns([])) | {"params"}
+    meta = set(SCENARIO_COLUMNS) | set(Disturbance().meta())
+    seen: dict[str, int] = {}
+    out = []
+    for i, axis in enumerate(spec.spec.axes):
+        col, key = axis.column, f"axes[{i}].{'label' if axis.label else 'location'}"
+        same = col in meta and axis.location.rsplit(".", 1)[-1] == col
+        if (col in reserved and not same) or col.startswith("version_"):
+            out.append(Problem(source, key, f"column '{col}' is one every sweep writes itself; give the axis another label"))
+        elif col in seen:
+            out.append(Problem(source, key, f"column '{col}' is also axes[{seen[col]}]'s; give each axis its own label"))
+        seen.setdefault(col, i)
+    return out
 
 
 def report_problems(spec: LoadedSpec, source: str) -> list[Problem]:

@@ -24,7 +24,7 @@ from workbench.errors import InputError, Problem, unknown_name
 from workbench.files import sha256_text, validate
 from workbench.scenario import Scenario, load_scenario
 from workbench.sweep import locations as loc
-from workbench.sweep.checks import MAX_RUNS, axis_problems, axis_values, count_runs, report_problems
+from workbench.sweep.checks import MAX_RUNS, axis_problems, axis_values, column_problems, count_runs, report_problems
 from workbench.sweep.files import RunFiles, base_files, rulebase_variant
 from workbench.sweep.spec import Axis, LoadedSpec
 from workbench.trajectory import CsvTrajectory, sample
@@ -227,7 +227,7 @@ def plan(spec: LoadedSpec, controllers: list[str] | None = None) -> Plan:
         if n not in valid:
             where = f"controllers[{s.controllers.index(n)}]" if n in s.controllers else ""
             problems.append(Problem(source if where else "argument --controller", where, unknown_name("controller", n, valid)))
-    problems += report_problems(spec, source)
+    problems += column_problems(spec, source) + report_problems(spec, source)
     if not any(p.location.endswith(".linspace") for p in problems):
         total, product = count_runs(spec, names)
         if total > MAX_RUNS:
