@@ -135,3 +135,26 @@ def test_an_axis_may_name_the_scenario_column_it_sets(tmp_path):
     spec = _sweep(tmp_path, '[[axes]]\nlocation = "scenario.simulation.ts"\nlabel = "ts"\nvalues = [0.05, 0.1]\n')
     assert _errors(spec) == []
 
+
+# ---------------------------------------------------------------- cli-sweep-workers-huge
+
+def test_local_workers_are_bounded(monkeypatch):
+    """`--workers 100000` started a LocalCluster of 100 000 processes."""
+    from workbench.sweep import engine
+
+    with pytest.raises(InputError) as err:
+        engine._Execution(100_000, None, True, 5.0)
+    assert str(err.value.problems[0]).startswith(f"argument --workers: at most {engine.MAX_LOCAL_WORKERS} local worker")
+    started = []
+    monkeypatch.setattr(engine, "local_cluster", lambda n, processes: started.append(n) or (None, None))
+    ex = engine._Execution(engine.MAX_LOCAL_WORKERS, None, True, 5.0)
+    ex.start(3)
+    assert started == [3] and ex.workers == 3   # never more processes than tasks
+
+
+def test_workers_cap_is_a_located_cli_error(tmp_path):
+    spec = _sweep(tmp_path, '[[axes]]\nlocation = "start.distance"\nvalues = [0.0, 0.5]\n')
+    res = run_cli("sweep", str(spec), "-o", str(tmp_path / "out"), "--workers", "100000")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.strip().startswith("error: argument --workers: at most")
+

@@ -159,12 +159,19 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
     return cluster, Client(cluster)
 
 
+#: Most local worker processes ``--workers`` may ask for (each is a Python process of ~100 MB).
+MAX_LOCAL_WORKERS = 64
+
+
 class _Execution:
     """Where tasks run: an existing scheduler, a local cluster, or this process."""
 
     def __init__(self, workers: int | None, scheduler: str | None, processes: bool, connect_timeout: float):
         if workers is not None and workers < 1:
             raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
+        if workers is not None and workers > MAX_LOCAL_WORKERS and not scheduler:
+            raise InputError(Problem("argument --workers", "", f"at most {MAX_LOCAL_WORKERS} local worker processes, "
+                                     f"got {workers} (this machine has {os.cpu_count()} cores; docs/limits.md)"))
         self.workers, self.processes = workers or (os.cpu_count() or 1), processes
         self.client: Any = None
         self.cluster: Any = None
@@ -182,6 +189,7 @@ class _Execution:
         """Start a local cluster unless a scheduler is used, one worker is asked for, or there is
         at most one task."""
         if self.client is None and self.workers > 1 and tasks > 1:
+            self.workers = min(self.workers, tasks)   # a worker without a task is a process for nothing
             self.cluster, self.client = local_cluster(self.workers, self.processes)
             self.mode = f"local cluster ({self.workers} {'processes' if self.processes else 'threads'})"
 
