@@ -158,3 +158,25 @@ def test_workers_cap_is_a_located_cli_error(tmp_path):
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.strip().startswith("error: argument --workers: at most")
 
+
+# ---------------------------------------------------------------- grid-scheduler-addr-tcp://aaa…
+
+@pytest.mark.parametrize("address", ["tcp://" + "a" * 300 + ":1", "tcp://" + "a" * 64 + ".org:1", "tcp://a..b:8786",
+                                     "tcp://" + ".".join(["abcd"] * 60) + ":1"])
+def test_scheduler_host_names_the_resolver_cannot_take_are_refused(address):
+    """A 300-character host name raised `UnicodeError: label too long` from getaddrinfo."""
+    from workbench.sweep.scheduler import host_port, probe
+
+    with pytest.raises(ValueError, match="does not name a host"):
+        host_port(address)
+    with pytest.raises(InputError):
+        probe(address, 1.0)
+
+
+def test_scheduler_host_names_that_are_fine_are_kept():
+    from workbench.sweep.scheduler import host_port
+
+    assert host_port("tcp://" + "a" * 63 + ".example.org:8786") == ("a" * 63 + ".example.org", 8786)
+    assert host_port("tcp://[fe80::1]:1") == ("fe80::1", 1)
+    assert host_port("r\u00e9seau.example:2") == ("r\u00e9seau.example", 2)
+

@@ -77,7 +77,14 @@ def host_port(address: str) -> tuple[str, int]:
     host, colon, port = rest.rpartition(":")
     if not colon or not port.isdigit() or not host or not 0 < int(port) < 65536:
         raise ValueError(f"'{address}' is not an address like tcp://host:8786")
-    return host.strip("[]"), int(port)
+    host = host.strip("[]")
+    try:   # what the resolver would choke on (a label over 63 characters, a name over 253)
+        ok = len(host) <= 253 and (":" in host or all(0 < len(p) <= 63 for p in host.encode("idna").split(b".")))
+    except UnicodeError:
+        ok = False
+    if not ok:
+        raise ValueError(f"'{address[:80]}' does not name a host (labels of 1 to 63 characters, at most 253 in all)")
+    return host, int(port)
 
 
 def _read_exactly(sock: socket.socket, n: int, deadline: float) -> bytes:
