@@ -180,3 +180,23 @@ def test_scheduler_host_names_that_are_fine_are_kept():
     assert host_port("tcp://[fe80::1]:1") == ("fe80::1", 1)
     assert host_port("r\u00e9seau.example:2") == ("r\u00e9seau.example", 2)
 
+
+# ---------------------------------------------------------------- files-many-keys
+
+def test_every_unknown_key_of_a_large_file_is_one_problem(tmp_path):
+    """60 000 unknown keys made `check` run for minutes (a quadratic duplicate test); each key is
+    still exactly one problem, at its own location."""
+    path = tmp_path / "x.toml"
+    n = 20_000
+    path.write_text(SCEN + "".join(f"k{i} = {i}\n" for i in range(n)), encoding="utf-8")
+    errors = _errors(path)
+    assert len(errors) == n
+    assert len(set(errors)) == n
+    assert errors[0] == f"{path}: robot.k0: unknown key 'k0'"
+
+
+def test_one_bad_value_is_reported_once(tmp_path):
+    path = tmp_path / "x.toml"
+    path.write_text(SCEN.replace("ts = 0.1", 'ts = "fast"'), encoding="utf-8")
+    errors = _errors(path)
+    assert len(errors) == 1 and errors[0].startswith(f"{path}: simulation.ts:")

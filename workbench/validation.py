@@ -385,11 +385,11 @@ def validate_parts(model: type[M], data: Any, source: str, context: dict[str, An
             locs = [_resolve(model, tuple(e["loc"]), e["type"] == "extra_forbidden")[0] for e in failing]
             partial = _partial(model, data, locs, context)
             parts = {name: getattr(partial, name) for name in model.model_fields}
-        known = {(p.location, p.message) for p in problems}
-        for p in errors:   # a string already refused in step 1 is not reported twice
-            if (p.location, p.message) not in known and not any(p.location == q.location for q in problems):
+        taken = {p.location for p in problems}   # a set: a file may have tens of thousands of problems
+        for p in errors:   # a string already refused in step 1 (or a location already reported) is not reported twice
+            if p.location not in taken:
                 problems.append(p)
-                known.add((p.location, p.message))
+                taken.add(p.location)
         return None, parts, problems
     return obj, {name: getattr(obj, name) for name in model.model_fields}, problems
 
