@@ -200,3 +200,27 @@ def test_one_bad_value_is_reported_once(tmp_path):
     path.write_text(SCEN.replace("ts = 0.1", 'ts = "fast"'), encoding="utf-8")
     errors = _errors(path)
     assert len(errors) == 1 and errors[0].startswith(f"{path}: simulation.ts:")
+
+
+# ---------------------------------------------------------------- values-eval-sigma-huge
+
+TIPPER = (ROOT / "rulebases" / "examples" / "tipper.toml").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("engine", ["fast", "exact", "skfuzzy"])
+def test_a_huge_gaussian_sigma_is_its_limit_not_an_overflow(engine, tmp_path):
+    """gaussmf sigma = 1e308 raised `OverflowError: Numerical result out of range` (Python float
+    arithmetic); its limit is membership 1 everywhere, the same as a flat trapezoid over the universe."""
+    huge = tmp_path / "huge.toml"
+    huge.write_text(TIPPER.replace("terms.poor = {shape = \"gaussmf\", params = [0.0, 1.5]}",
+                                   "terms.poor = {shape = \"gaussmf\", params = [0.0, 1e308]}"), encoding="utf-8")
+    flat = tmp_path / "flat.toml"
+    flat.write_text(TIPPER.replace("terms.poor = {shape = \"gaussmf\", params = [0.0, 1.5]}",
+                                   "terms.poor = {shape = \"trapmf\", params = [0.0, 0.0, 10.0, 10.0]}"), encoding="utf-8")
+    a = run_cli("eval", str(huge), "service=1", "food=2", "--engine", engine, "--json")
+    b = run_cli("eval", str(flat), "service=1", "food=2", "--engine", engine, "--json")
+    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
+    import json
+
+    assert json.loads(a.stdout)["outputs"]["tip"] == pytest.approx(json.loads(b.stdout)["outputs"]["tip"], abs=1e-9)
+    assert "Warning" not in a.stderr

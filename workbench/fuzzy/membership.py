@@ -206,7 +206,7 @@ def sample(shape: str, params: Sequence[float], universe: np.ndarray) -> np.ndar
     """
     x = np.asarray(universe, dtype=float)
     with np.errstate(all="ignore"):
-        return np.asarray(FUNCTIONS[shape](x, *[float(p) for p in params]), dtype=float)
+        return np.asarray(FUNCTIONS[shape](x, *[np.float64(p) for p in params]), dtype=float)   # numpy scalars: overflow is inf, not OverflowError
 
 
 def library_sample(shape: str, params: Sequence[float], universe: np.ndarray) -> np.ndarray:
