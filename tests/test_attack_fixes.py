@@ -224,3 +224,17 @@ def test_a_huge_gaussian_sigma_is_its_limit_not_an_overflow(engine, tmp_path):
 
     assert json.loads(a.stdout)["outputs"]["tip"] == pytest.approx(json.loads(b.stdout)["outputs"]["tip"], abs=1e-9)
     assert "Warning" not in a.stderr
+
+
+# ---------------------------------------------------------------- csv-run-header-only
+
+@pytest.mark.parametrize("body", ["t,x,y\n", "t,x,y\n\n  \n"])
+def test_a_csv_trajectory_with_only_its_header_is_one_located_line_and_no_warning(body, tmp_path):
+    """numpy printed `UserWarning: loadtxt: input contained no data` before the error."""
+    (tmp_path / "t.csv").write_text(body, encoding="utf-8")
+    scen = tmp_path / "s.toml"
+    scen.write_text(SCEN.replace('name = "paper_eq30"', 'name = "csv"\npath = "t.csv"'), encoding="utf-8")
+    res = run_cli("run", str(scen), "-o", str(tmp_path / "out"))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [f"error: {tmp_path / 't.csv'}: has no rows after its header t,x,y; need at least 5"]
+    assert not (tmp_path / "out").exists()

@@ -158,6 +158,8 @@ def read_points(path: Path, source: str, where: str) -> np.ndarray:
                           for i in long[:_SHOWN]] + _more(path, len(long)))
     if not lines or [c.strip() for c in lines[0].split(",")] != ["t", "x", "y"]:
         raise InputError(Problem(str(path), "line 1", "header must be exactly: t,x,y"))
+    if not any(line.strip() for line in lines[1:]):   # (numpy would warn "input contained no data")
+        raise InputError(Problem(str(path), "", "has no rows after its header t,x,y; need at least 5"))
     try:
         arr = np.loadtxt(lines[1:], delimiter=",", dtype=float, ndmin=2, comments=None, quotechar='"')
     except ValueError:
