@@ -238,3 +238,33 @@ def test_a_csv_trajectory_with_only_its_header_is_one_located_line_and_no_warnin
     assert res.returncode == 2
     assert res.stderr.strip().splitlines() == [f"error: {tmp_path / 't.csv'}: has no rows after its header t,x,y; need at least 5"]
     assert not (tmp_path / "out").exists()
+
+
+# ---------------------------------------------------------------- kill-sweep-par-1 (port 8787 taken)
+
+def test_a_local_cluster_does_not_warn_when_port_8787_is_taken():
+    """A second sweep on one machine printed distributed's `UserWarning: Port 8787 is already in use`."""
+    import socket
+    import warnings
+
+    from workbench.sweep import engine
+
+    holder = socket.socket()
+    holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        holder.bind(("", 8787))
+        holder.listen(1)
+    except OSError:
+        pass   # already taken by someone else: the same situation
+    try:
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            cluster, client = engine.local_cluster(1, processes=False)
+            try:
+                assert client.submit(sum, [1, 2]).result() == 3
+            finally:
+                client.close()
+                cluster.close()
+        assert not [w for w in seen if "8787" in str(w.message) or "dashboard" in str(w.message).lower()]
+    finally:
+        holder.close()

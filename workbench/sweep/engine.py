@@ -154,8 +154,10 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
     method = "fork" if sys.platform == "linux" else dask.config.get("distributed.worker.multiprocessing-method")
     # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
     with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
+        # No dashboard, and the scheduler's HTTP server on a free port: the default 8787 is taken by any
+        # other Dask process (a second sweep), and distributed then warns the user about it.
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=":0",
+                               scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL)
     return cluster, Client(cluster)
 
 
