@@ -268,3 +268,21 @@ def test_a_local_cluster_does_not_warn_when_port_8787_is_taken():
         assert not [w for w in seen if "8787" in str(w.message) or "dashboard" in str(w.message).lower()]
     finally:
         holder.close()
+
+
+# ---------------------------------------------------------------- grade-dir-named-toml
+
+def test_an_empty_folder_among_submissions_gets_a_row(tmp_path):
+    """A folder named `x.toml` (a hand-in gone wrong) vanished from summary.csv without a word."""
+    from workbench.grading.submission import collect_all
+
+    subs = tmp_path / "subs"
+    (subs / "x.toml").mkdir(parents=True)
+    (subs / "empty").mkdir()
+    (subs / "full").mkdir()
+    (subs / "full" / "a.toml").write_text("name = 'a'\n", encoding="utf-8")
+    found, skipped, problems = collect_all([subs])
+    assert [sid for sid, _ in found] == ["full/a.toml"]
+    assert sorted((s.id, s.reason) for s in skipped) == [("empty/", "empty folder: nothing to grade"),
+                                                         ("x.toml/", "empty folder: nothing to grade")]
+    assert problems == []

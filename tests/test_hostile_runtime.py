@@ -475,12 +475,13 @@ def test_every_skipped_entry_of_a_submission_folder_gets_a_row_with_its_reason(t
     assert skipped == {
         ".bob.toml": "hidden file (the name starts with '.'): not looked at",
         ".git/": "hidden folder (the name starts with '.'): not looked at",
+        "group/": "empty folder: nothing to grade",
         "linked/": "symbolic link to a folder: not followed",
         "locked": "folder cannot be listed (Permission denied)",
         "notes.txt": "not a rule base ('.txt'; a submission is a .toml or .fis file)",
     }
     assert all(r["rank"] == "" and r["score"] == "" for k, r in rows.items() if k in skipped)
-    assert "5 other entries of the submission folders were not graded" in (tmp_path / "out" / "leaderboard.md").read_text()
+    assert "6 other entries of the submission folders were not graded" in (tmp_path / "out" / "leaderboard.md").read_text()
 
 
 def test_a_fifo_named_as_a_submission_is_refused_without_blocking(tmp_path, cli):

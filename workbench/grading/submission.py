@@ -69,7 +69,11 @@ def _skip_reason(path: Path, name: str, is_dir: bool) -> str | None:
     if path.is_symlink():
         return "symbolic link to a folder: not followed" if is_dir else None   # a linked file is refused as 'link'
     if is_dir:
-        return None
+        try:
+            with os.scandir(path) as entries:
+                return None if any(True for _ in entries) else "empty folder: nothing to grade"
+        except OSError:
+            return None   # os.walk reports a folder it cannot list
     if path.suffix.lower() not in SUFFIXES:
         return f"not a rule base ('{path.suffix or 'no extension'}'; a submission is a .toml or .fis file)"
     return None
