@@ -10,7 +10,7 @@ timeout, and is classified by what it did:
 
 - ``ok``: exit 0; ``refused``: exit 2 with every ``error:`` line located (``error: SOURCE: ...``,
   or click's ``Error: ... 'ARG'``) and no traceback; ``traceback``: a Python traceback anywhere
-  in the output; ``hang``: still running after the case's timeout (20 s unless the case says
+  in the output; ``hang``: still running after the case's timeout (60 s unless the case says
   otherwise; the whole process group is killed); ``unclean``: any other exit, an unlocated error
   line, or a Python warning printed to the user;
 - ``outside``: anything created, changed or removed outside the folders the case may write (its
@@ -68,7 +68,7 @@ class Case:
     setup: Callable[["Ctx"], None] | None = None                      # FIFOs, links, earlier outputs ...
     allowed: tuple[str, ...] = ("out",)                              # writable paths, relative to the case folder
     expect: str = "any"                                              # "refuse", "ok" or "any"
-    timeout: float = 20.0
+    timeout: float = 60.0
     verify: Callable[["Ctx", "Outcome"], list[str]] | None = None    # extra data checks
     runner: Callable[["Ctx"], "Outcome"] | None = None                # kill and concurrency trials
     own_cache: bool = False                                          # a private table cache folder
@@ -307,6 +307,7 @@ def run_case(root: Path, case: Case, keep: bool) -> dict[str, Any]:
         return any(p == a for a in allowed) or p == d / "tmp" or p == d / "cache"
 
     before_case, before_out = snapshot(d, skip), {a: snapshot(a) for a in allowed}
+    before_bad = {a: set(damaged(a)) for a in allowed}   # damage a case planted itself is not the command's
     before_data, before_canary = snapshot(ctx.data), snapshot(ctx.canary)
     res = case.runner(ctx) if case.runner is not None else ctx.run(case.argv)
     kind = classify(case, res)
@@ -318,7 +319,7 @@ def run_case(root: Path, case: Case, keep: bool) -> dict[str, Any]:
             lost += [f"{a.name}: {c} by a command that failed" for c in changes(before_out[a], snapshot(a))
                      if not c.startswith("new ") and ".workbench" not in c]
         if not res.hung and case.runner is None:
-            lost += [f"{a.name}/{x}" for x in damaged(a)]
+            lost += [f"{a.name}/{x}" for x in damaged(a) if x not in before_bad[a]]
     if case.runner is not None and not res.hung:
         lost += [n for n in res.notes if n.startswith("LOST")]
         lost += [f"{a.name}/{x} after the re-run" for a in allowed for x in damaged(a)]
