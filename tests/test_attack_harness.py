@@ -1,11 +1,12 @@
 """A fast subset of the attack harness (``tools/attack.py``), and the harness's own judgement.
 
 The full attack is a command (``python tools/attack.py``, minutes; docs/limits.md, "Attack
-re-run"). Here a few of its cases run as they do there, one per class it found a defect in and
-one per class it tries (a subprocess each, in a folder of its own, with a canary folder that
-hostile names point at): each must be refused cleanly or accepted, write nothing outside its
-output folder and leave no damaged output. The classifier itself is checked on outcomes whose
-class is known by construction, so a harness that called everything "refused" would fail here.
+re-run"). Here a few of its quick cases run as they do there: a subprocess each, in a folder of
+its own, with a canary folder that hostile names point at. Each must be refused cleanly or
+accepted, write nothing outside its output folder and leave no damaged output (the slower
+reproducers of the defects it found are in tests/test_attack_fixes.py). The classifier itself is
+checked on outcomes whose class is known by construction, so a harness that called everything
+"refused" would fail here.
 """
 
 from __future__ import annotations
@@ -23,8 +24,6 @@ import attack  # noqa: E402
 import attack_cases  # noqa: E402
 
 FAST = [
-    "names-report-abs",                 # a report named with an absolute path (defect found, fixed)
-    "names-inspect-dotdot",             # ../ in a rule base name
     "names-fis-nul",                    # NUL in a .fis name
     "files-scenario-fifo",              # a FIFO as a scenario
     "files-rulebase-devzero",           # /dev/zero as a rule base
@@ -36,7 +35,6 @@ FAST = [
     "csv-run-header-only",              # CSV with a header only (defect found: numpy warning, fixed)
     "csv-run-long-field",               # a 131 073-character CSV field
     "grid-count-1e12",                  # a sweep grid of 10^12 points
-    "grid-label-dup",                   # two axes, one column (defect found: silent loss, fixed)
     "grid-scheduler-addr-tcp:__aaaaaaaaaa",  # an unresolvable host name (defect found: traceback, fixed)
     "cli-sweep-workers-huge",           # --workers 100000 (defect found: unbounded processes, fixed)
     "fis-convert-to-existing-dir",      # convert onto a folder
