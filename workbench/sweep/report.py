@@ -33,7 +33,8 @@ def _load_checked(folder: Path, fmt: str, man: dict[str, Any]) -> Any:
     except (ValueError, OSError, pd.errors.ParserError) as exc:
         raise InputError(Problem(str(where), "", f"cannot be read as this sweep's results ({str(exc).splitlines()[0][:200]}); "
                                  "run the sweep again (--force)")) from None
-    needed = man.get("columns") if isinstance(man.get("columns"), list) else ["run_id", "status"]
+    recorded = man.get("columns")
+    needed: list[Any] = recorded if isinstance(recorded, list) else ["run_id", "status"]
     missing = [c for c in needed if isinstance(c, str) and c not in runs.columns] if len(runs.columns) else []
     if missing:
         raise InputError(Problem(str(where), "line 1" if fmt == "csv" else "", f"lacks the columns {', '.join(missing[:5])}"
