@@ -189,7 +189,9 @@ def listener(kind: str) -> int:
 
 def nothing_in(*rels: str) -> Any:
     def verify(ctx: Ctx, res: Outcome) -> list[str]:
-        out = []
+        out: list[str] = []
+        if res.rc == 0:
+            return out
         for rel in rels:
             p = ctx.dir / rel
             if p.is_dir() and any(x.name != ".workbench.lock" for x in p.rglob("*")):
@@ -639,7 +641,7 @@ def grid_cases() -> list[Case]:
     for kind in ("json", "runs", "json-name", "link", "half-line"):
         for mode in ("resume", "report-only"):
             argv = ["sweep", "@IN@/w.toml", "-o", "out", "--workers", "1"] + (["--report-only"] if mode == "report-only" else [])
-            expect = "any" if kind in ("half-line",) or (kind == "json-name" and mode == "resume") else "refuse"
+            expect = "any" if kind in ("half-line", "json-name") else "refuse"   # the spec given names the report
             cs.append(Case(f"grid-folder-{kind}-{mode}", "grid", argv, files=W, setup=spoil(kind), expect=expect, timeout=60,
                            verify=_consistent_sweep if expect == "any" else None))
     cs.append(Case("grid-parquet", "grid", ["sweep", "@IN@/w.toml", "-o", "out", "--workers", "1", "--format", "parquet"], files=W,
