@@ -161,9 +161,15 @@ def local_cluster(n: int, processes: bool = True) -> tuple[Any, Any]:
     method = "fork" if sys.platform == "linux" else dask.config.get("distributed.worker.multiprocessing-method")
     # Dask's own logs stay quiet (shutdown heartbeats); task errors come back through their futures.
     with dask.config.set({"distributed.worker.multiprocessing-method": method}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
+        # No dashboard, and the scheduler's HTTP server on a free port: the default 8787 is taken by any
+        # other Dask process (a second sweep), and distributed then warns the user about it.
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes, dashboard_address=":0",
+                               scheduler_kwargs={"dashboard": False}, silence_logs=logging.CRITICAL)
     return cluster, Client(cluster)
+
+
+#: Most local worker processes ``--workers`` may ask for (each is a Python process of ~100 MB).
+MAX_LOCAL_WORKERS = 64
 
 
 class _Execution:
@@ -174,6 +180,9 @@ class _Execution:
         self.batch = batch   # lockstep batches (workbench.batch) in each chunk, chunks sized for them
         if workers is not None and workers < 1:
             raise InputError(Problem("argument --workers", "", f"must be >= 1, got {workers}"))
+        if workers is not None and workers > MAX_LOCAL_WORKERS and not scheduler:
+            raise InputError(Problem("argument --workers", "", f"at most {MAX_LOCAL_WORKERS} local worker processes, "
+                                     f"got {workers} (this machine has {os.cpu_count()} cores; docs/limits.md)"))
         self.workers, self.processes = workers or (os.cpu_count() or 1), processes
         self.client: Any = None
         self.cluster: Any = None
@@ -218,6 +227,7 @@ class _Execution:
         """Start a local cluster unless a scheduler is used, one worker is asked for, or there is
         at most one task."""
         if self.client is None and self.workers > 1 and tasks > 1:
+            self.workers = min(self.workers, tasks)   # a worker without a task is a process for nothing
             self.cluster, self.client = local_cluster(self.workers, self.processes)
             self.mode = f"local cluster ({self.workers} {'processes' if self.processes else 'threads'})"
 
