@@ -21,7 +21,7 @@ release = version = __version__
 
 extensions = ["sphinx.ext.autodoc", "numpydoc", "myst_parser", "sphinx.ext.intersphinx"]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "sweeps", "**/.ipynb_checkpoints"]
+exclude_patterns = ["_build", "sweeps", "tuning", "**/.ipynb_checkpoints"]   # sweeps/, tuning/: generated study reports
 html_theme = "pydata_sphinx_theme"
 html_title = "WMR control workbench"
 

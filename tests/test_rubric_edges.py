@@ -90,14 +90,14 @@ def test_a_scenario_that_never_ran_is_a_failed_line_saying_so(tmp_path, exercise
 def test_a_dimensionless_measure_is_printed_without_a_unit():
     from workbench.grading.rubric import bound_text, fmt
 
-    assert (fmt(0.25, "1"), fmt(0.25, "m"), fmt(0.25, "")) == ("0.25", "0.25 m", "0.25 ")
+    assert (fmt(0.25, "1"), fmt(0.25, "m"), fmt(0.25, "")) == ("0.25", "0.25 m", "0.25")
     assert bound_text(0.1, None, "1") == "≥ 0.1"
 
 
 def test_an_invalid_submissions_items_keep_their_hints(tmp_path, exercise):  # noqa: F811
     from workbench.grading.rubric import score
 
-    bad = submission(tmp_path, exercise, SOLUTION.replace('signal = "range_error"', 'signal = "range_eror"'))
+    bad = submission(tmp_path, exercise, SOLUTION.replace('range_error = "range_error"', 'range_error = "range_eror"'))
     assert not bad.valid
     hinted = exercise.definition.rubric[3].model_copy(update={"hint": "lower the gain"})
     ex = exercise.__class__(**{**exercise.__dict__, "definition": exercise.definition.model_copy(

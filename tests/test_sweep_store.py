@@ -483,6 +483,8 @@ def test_parquet_append_writes_new_parts_steps_first(pq, monkeypatch):
     real = Store._write_part
     monkeypatch.setattr(Store, "_write_part", lambda self, f, df: (written.append(f.name), real(self, f, df)))
     store.append([{"row": row, "steps": {c: [0.0, 0.1, 0.2] for c in store.steps_columns}}])
+    assert written == []                    # Parquet rows wait for a part (bounded by rows, runs and time)
+    store.flush()
     assert written == ["steps", "runs"]
     (runs_part,), (steps_part,) = parts(out / "runs"), parts(out / "steps")
     assert runs_part.name == f"part-{store._token}-000002.parquet" and steps_part.name.endswith("-000001.parquet")

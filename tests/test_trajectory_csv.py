@@ -49,7 +49,7 @@ def test_good_points_are_read_in_order_blank_lines_skipped(tmp_path):
     ("t,x,y\n0,0,0\n1,1000001,0\n", ["{p}: line 3: x beyond ±1e+06 is refused (docs/limits.md)"]),
     ("t,x,y\n0,0,-1000000\n1,1,-1000000.5\n", ["{p}: line 3: y beyond ±1e+06 is refused (docs/limits.md)"]),
     ("t,x,y\n0,0,0\n\n20000000000,1,1\n", ["{p}: line 4: t beyond ±1e+10 is refused (docs/limits.md)"]),
-    ("t,x,y\n", ["{p}: not a CSV of t,x,y rows"]),
+    ("t,x,y\n", ["{p}: has no rows after its header t,x,y; need at least 5"]),
 ])
 def test_bad_points_are_located_by_line(tmp_path, text, expected):
     path = write(tmp_path, text)

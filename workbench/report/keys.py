@@ -78,7 +78,9 @@ def _imports(path: Path, name: str) -> frozenset[str]:
                 base = ".".join(up[:len(up) - node.level + 1] + ([base] if base else []))
             found.add(base)
             found.update(f"{base}.{a.name}" for a in node.names)      # "from workbench.x import y" may be a module
-        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and name != PACKAGE:
+            # (the top package's strings are its PEP 562 table of public names, loaded only when a
+            # user touches one; no module inside the package imports the top package: test_layers)
             m = _TARGET.match(node.value)
             if m:
                 found.add(m.group(1))
@@ -87,15 +89,22 @@ def _imports(path: Path, name: str) -> frozenset[str]:
     return result
 
 
+REPORT = f"{PACKAGE}.report"
+
+
 def closure(roots: Iterable[str], root: Path | None = None) -> list[Path]:
     """Source files of ``roots`` and every package module they reach (sorted), with the
     ``__init__.py`` of each package on the way (importing a module runs them)."""
     root = root or _root()
     seen: dict[str, Path] = {}
     todo = list(roots)
+    # The report layer is presentation: code below it reaches it only through lazy drawing
+    # methods (``Result.plot``), never while it simulates, so a closure of non-report roots
+    # stops there (STYLE.md's layers; tests/test_layers.py keeps module-level imports one-way).
+    above = () if any(r == REPORT or r.startswith(REPORT + ".") for r in todo) else (REPORT + ".",)
     while todo:
         name = todo.pop()
-        if name in seen:
+        if name in seen or (above and name.startswith(above)):
             continue
         path = module_path(name, root)
         if path is None:
