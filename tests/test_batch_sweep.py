@@ -31,10 +31,10 @@ def test_a_chunk_gives_the_same_rows_batched_or_not_and_says_which_path(tmp_path
     for x, y, t in zip(a, b, tasks):
         assert x["row"]["path"] == ("loop" if t.controller == "mpc_qp" else "batch")
         assert y["row"]["path"] == "loop"
-        # mpc_qp is not compared: OSQP keeps its own warm start from the previous run of the same
-        # controller (reset() does not clear it), so its result depends on the order runs take
-        if t.controller != "mpc_qp":
-            assert x["row"]["status"] == "ok"
+        # mpc_qp too: its reset() sets up a fresh OSQP solver, so a run does not depend on the
+        # runs the same controller made before it (in whatever order the two paths take them)
+        assert x["row"]["status"] == y["row"]["status"]
+        if x["row"]["status"] == "ok":
             assert x["row"]["total_error"] == pytest.approx(y["row"]["total_error"], rel=1e-12)
             np.testing.assert_allclose(x["steps"]["x"], y["steps"]["x"], rtol=1e-12, atol=1e-12)
 

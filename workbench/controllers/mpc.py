@@ -122,11 +122,14 @@ class ConstrainedMPC(MPC):
         self._w_lim = robot.omega_max - qs.margin
         self._dmax = robot.max_wheel_acceleration * ts
         self._d_lim = self._dmax - qs.margin
-        self._qp = BoxQP(h, robot.axle_length, qs)
+        self._qp_args = (h, robot.axle_length, qs)
         self.reset()
 
     def reset(self) -> None:
-        """Back to the initial wheel speeds; no warm start."""
+        """Back to the initial wheel speeds; no warm start. OSQP keeps its iterates and its adapted
+        step size ρ between solves, so a fresh solver is set up: a run does not depend on the runs
+        this controller made before it."""
+        self._qp = BoxQP(*self._qp_args)
         self.diagnostics = {}
         self._prev = self._start
         self._last: np.ndarray | None = None
