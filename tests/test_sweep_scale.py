@@ -11,6 +11,7 @@ import pytest
 from tests.test_sweep import SMALL, _spec
 from workbench.errors import InputError
 from workbench.results import load, load_runs, load_steps
+from workbench.sweep import formats as formats_module
 from workbench.sweep import store as store_module
 from workbench.sweep.engine import run_sweep
 from workbench.sweep.steps import parse_steps, recorded
@@ -131,7 +132,7 @@ def test_auto_format_is_csv_below_the_threshold_and_parquet_above(tmp_path, monk
     assert not any("Parquet" in n for n in small.notes)
     # the spec asks for 8 runs (2 samson runs turn out identical) x 31 steps = 248 step rows: a
     # threshold of 100 makes the same sweep "large"
-    monkeypatch.setattr(store_module, "PARQUET_ABOVE_STEP_ROWS", 100)
+    monkeypatch.setattr(formats_module, "PARQUET_ABOVE_STEP_ROWS", 100)
     big = run_sweep(spec, tmp_path / "big", workers=1)
     assert any("248 step rows (above 100): writing Parquet" in n for n in big.notes), big.notes
     assert not (tmp_path / "big" / "runs.csv").exists() and list((tmp_path / "big" / "steps").glob("part-*.parquet"))
@@ -142,7 +143,7 @@ def test_auto_format_is_csv_below_the_threshold_and_parquet_above(tmp_path, monk
     pd.testing.assert_frame_equal(_metrics(runs.astype({"run_id": str})), _metrics(runs_all))
     assert len(steps) == len(steps_all)
     # a resume in auto keeps the folder's format whatever the threshold is now
-    monkeypatch.setattr(store_module, "PARQUET_ABOVE_STEP_ROWS", 10 ** 9)
+    monkeypatch.setattr(formats_module, "PARQUET_ABOVE_STEP_ROWS", 10 ** 9)
     again = run_sweep(spec, tmp_path / "big", workers=1)
     assert again.skipped == 6 and not (tmp_path / "big" / "runs.csv").exists()
 

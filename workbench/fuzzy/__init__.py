@@ -29,7 +29,7 @@ __all__ = ["FuzzySystem", "RuleBase", "dump", "dumps", "evaluate", "load", "load
 def __getattr__(name: str) -> Any:
     """Lazy public names, so importing one fuzzy module does not import them all (PEP 562)."""
     if name in ("dump", "dumps", "load", "loads", "migrate"):
-        from workbench.fuzzy import io
+        import workbench.fuzzy.io as io
 
         return getattr(io, name)
     if name == "FuzzySystem":
@@ -47,7 +47,7 @@ def __getattr__(name: str) -> Any:
 
 def _evaluate(rulebase: Any, values: Any = None, /, engine: str = "exact", **inputs: Any) -> dict[str, Any]:
     """Crisp outputs of ``rulebase`` (a rule base or a path) for inputs as numbers or arrays, on ``engine``."""
-    from workbench.fuzzy import io
+    import workbench.fuzzy.io as io
     from workbench.fuzzy.engines import make_engine
 
     rb = rulebase if not isinstance(rulebase, (str, bytes)) and hasattr(rulebase, "inputs") else io.load(rulebase)

@@ -70,7 +70,7 @@ def _skfuzzy(rb: RuleBase, source: str) -> Any:
 
 
 def _fast(rb: RuleBase, source: str) -> Any:
-    from workbench.fuzzy import cache
+    import workbench.fuzzy.cache as cache
     from workbench.fuzzy.fast import FastEngine, build_table
     from workbench.fuzzy.inference import compile_systems
 

@@ -31,7 +31,8 @@ from workbench.sweep.plan import Task, plan
 from workbench.sweep.scheduler import connect
 from workbench.sweep.spec import read_spec
 from workbench.sweep.steps import parse_steps
-from workbench.sweep.store import Store, choose_format
+from workbench.sweep.formats import choose_format
+from workbench.sweep.store import Store
 from workbench.sweep.worker import failed_row, run_chunk, worker_version
 from workbench.batch.sizing import FIRST, chunk_limit
 
@@ -257,7 +258,7 @@ def run_sweep(spec_path: str | Path, out: str | Path | None = None, *, workers: 
     docstring. ``scheduler``: an address (``tcp://host:8786``) or a ``distributed.Client`` of
     your own (for example one made with a TLS ``Security``; it is left open). ``steps``
     (``"all"``, ``"none"``, ``"every N"``) overrides the spec's ``steps``;
-    ``fmt`` is ``"auto"`` (:func:`~workbench.sweep.store.choose_format`), ``"csv"`` or ``"parquet"``. ``batch``: lockstep batches of
+    ``fmt`` is ``"auto"`` (:func:`~workbench.sweep.formats.choose_format`), ``"csv"`` or ``"parquet"``. ``batch``: lockstep batches of
     batchable controllers (:mod:`workbench.batch`); False forces one loop per run."""
     if limit is not None and limit < 0:
         raise InputError(Problem("argument --limit", "", f"must be >= 0, got {limit}"))

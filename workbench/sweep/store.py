@@ -41,11 +41,6 @@ MANIFEST = "sweep.json"
 OWNED = ("runs.csv", "steps.csv", MANIFEST, "runs", "steps")
 _RUN_ID = re.compile(r"[0-9a-f]{16}")
 
-#: ``--format auto`` (the default) writes Parquet when a sweep would record more step rows than
-#: this (runs × recorded steps per run of the base scenario): about 250 MB of ``steps.csv``, where
-#: CSV stops being quick to write and to read back (see docs/sweeps.md, "Result formats").
-PARQUET_ABOVE_STEP_ROWS = 1_000_000
-
 #: A Parquet part is written once this many step rows (or runs) are waiting, or
 #: :data:`PART_SECONDS` after the last part: memory stays bounded, and a kill loses at most the
 #: runs still waiting (they run again on resume).
@@ -56,28 +51,6 @@ PART_SECONDS = 30.0
 #: Rows per Parquet row group; parts are sorted by run id, so a reader asking for some runs skips
 #: the row groups that cannot hold them.
 ROW_GROUP_ROWS = 10_000
-
-
-def choose_format(requested: str, plan: Plan, every: int, out: Path) -> tuple[str, str]:
-    """The format of a sweep's results and why: ``requested`` if csv or parquet; for ``auto``, the
-    format of results already in ``out`` (resume), else Parquet above
-    :data:`PARQUET_ABOVE_STEP_ROWS` step rows when pyarrow is installed, else CSV."""
-    if requested != "auto":
-        return requested, ""
-    if (out / MANIFEST).is_file():
-        try:
-            old = json.loads((out / MANIFEST).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-            old = None   # Store.guard reports it, located
-        if isinstance(old, dict) and old.get("format") in ("csv", "parquet"):
-            return str(old["format"]), ""
-    rows = plan.count * recorded(plan.base_steps, every)
-    if rows <= PARQUET_ABOVE_STEP_ROWS:
-        return "csv", ""
-    if importlib.util.find_spec("pyarrow") is None:
-        return "csv", (f"note: {rows:,} step rows would be written as Parquet (above {PARQUET_ABOVE_STEP_ROWS:,}), "
-                       "but pyarrow is not installed: writing CSV")
-    return "parquet", f"note: {rows:,} step rows (above {PARQUET_ABOVE_STEP_ROWS:,}): writing Parquet parts (--format csv to keep CSV)"
 
 
 def run_columns(plan: Plan) -> list[str]:
