@@ -166,17 +166,22 @@ def test_resume_repairs_duplicates_orphans_torn_and_incomplete_rows(tmp_path):
 def test_a_forked_worker_does_not_keep_a_killed_holders_lock(tmp_path):
     """Local Dask workers are forked while the sweep holds its lock; they drop their copy at once,
     so killing the sweep (kill -9) frees the folder even while its workers live on."""
-    folder = tmp_path / "out"
-    code = ("import os, sys, time\nfrom workbench.folders import FolderLock\n"
+    folder, ready = tmp_path / "out", tmp_path / "ready"
+    # the child says it is ready in a file of its own (on the shared stdout its line and the
+    # parent's could run together under load)
+    code = ("import os, sys, time\nfrom pathlib import Path\nfrom workbench.folders import FolderLock\n"
             "lock = FolderLock(sys.argv[1], 'parent')\nlock.acquire()\n"
             "child = os.fork()\n"
-            "if child == 0:\n    print('ready', flush=True)\n    time.sleep(60)\n    os._exit(0)\n"
+            "if child == 0:\n    Path(sys.argv[2]).write_text('ready')\n    time.sleep(60)\n    os._exit(0)\n"
             "print(child, flush=True)\ntime.sleep(60)\n")
-    parent = subprocess.Popen([sys.executable, "-c", code, str(folder)], stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    parent = subprocess.Popen([sys.executable, "-c", code, str(folder), str(ready)], stdout=subprocess.PIPE, text=True,
+                              cwd=ROOT)
     assert parent.stdout is not None
-    lines = {parent.stdout.readline().strip() for _ in range(2)}   # the child prints once its fork hook ran
-    assert "ready" in lines
-    child = int((lines - {"ready"}).pop())
+    child = int(parent.stdout.readline().strip())
+    deadline = time.monotonic() + 60
+    while not (ready.exists() and ready.read_text() == "ready"):   # the child's fork hook has run
+        assert time.monotonic() < deadline, "the forked child never became ready"
+        time.sleep(0.05)
     try:
         with pytest.raises(InputError, match=f"pid {parent.pid} "):
             FolderLock(folder).acquire()
