@@ -327,3 +327,14 @@ def check_writable_dir(path: str | Path, source: str = "argument --out") -> Path
     except OSError as exc:
         raise InputError(Problem(source, "", f"'{path}' is not writable: {exc.strerror or exc}")) from None
     return path
+
+
+def read_spec_file(path: Path, kind: str, model: type[M]) -> tuple[M, str]:
+    """A spec file of ``kind`` (``"sweep"``, ``"toml"`` …) checked against ``model``, every problem
+    at once, relative paths resolved from the file's folder, ``name`` defaulting to the file's
+    stem; and the SHA-256 of its bytes."""
+    raw = read_user_file(path, kind)
+    spec = validate(model, parse_toml(raw, str(path)), str(path), {"base": path.parent})
+    if not getattr(spec, "name"):   # both spec models have a name
+        spec = spec.model_copy(update={"name": path.stem})
+    return spec, sha256_text(raw)

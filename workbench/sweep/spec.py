@@ -46,7 +46,7 @@ from typing import Any, ClassVar, Literal
 from pydantic import Field
 
 from workbench.errors import Problem, unknown_name
-from workbench.files import Definition, Name, known, parse_toml, read_user_file, sha256_text, validate
+from workbench.files import Definition, Name, known, read_spec_file
 
 
 class Axis(Definition):
@@ -207,8 +207,5 @@ def read_spec(path: str | Path) -> LoadedSpec:
     """Read and check a spec file, every problem at once (the checks that need the base scenario
     are in :func:`workbench.sweep.plan.plan`)."""
     path = Path(path)
-    raw = read_user_file(path, "sweep")
-    spec = validate(SweepSpec, parse_toml(raw, str(path)), str(path), {"base": path.parent})
-    if not spec.name:
-        spec = spec.model_copy(update={"name": path.stem})
-    return LoadedSpec(spec, path, sha256_text(raw))
+    spec, sha = read_spec_file(path, "sweep", SweepSpec)
+    return LoadedSpec(spec, path, sha)

@@ -62,7 +62,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from workbench.errors import Problem, unknown_name
-from workbench.files import Definition, Name, parse_toml, read_user_file, sha256_text, validate
+from workbench.files import Definition, Name, read_spec_file
 
 #: Largest number of runs one evaluation may make (scenarios × starts × disturbances).
 MAX_CASES = 2000
@@ -231,8 +231,5 @@ class LoadedTuneSpec:
 def read_spec(path: str | Path) -> LoadedTuneSpec:
     """Read and check a tuning spec, every problem at once."""
     path = Path(path)
-    raw = read_user_file(path, "toml")
-    spec = validate(TuneSpec, parse_toml(raw, str(path)), str(path), {"base": path.parent})
-    if not spec.name:
-        spec = spec.model_copy(update={"name": path.stem})
-    return LoadedTuneSpec(spec, path, sha256_text(raw))
+    spec, sha = read_spec_file(path, "toml", TuneSpec)
+    return LoadedTuneSpec(spec, path, sha)
