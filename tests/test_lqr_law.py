@@ -217,7 +217,21 @@ def test_held_samples_take_the_gain_of_the_nearest_earlier_sample_or_the_first_o
     assert np.abs(first - second).max() > 1.0        # the two gains are far apart: the choice shows
 
 
+def refuse_doubling(monkeypatch: pytest.MonkeyPatch, samples: list[int] | None = None) -> None:
+    """Make the doubling solver reject ``samples`` (all when None), so they take control.dlqr."""
+    real = riccati.doubling
+
+    def rejecting(a, b, q, r):  # type: ignore[no-untyped-def]
+        k, ok = real(a, b, q, r)
+        ok = ok.copy()
+        ok[slice(None) if samples is None else samples] = False
+        return np.where(ok[:, None, None], k, np.nan), ok
+
+    monkeypatch.setattr(riccati, "doubling", rejecting)
+
+
 def test_identical_operating_points_are_solved_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    refuse_doubling(monkeypatch)
     calls = []
     real = control.dlqr
 
@@ -248,6 +262,7 @@ def test_a_sample_whose_riccati_solve_fails_is_held(monkeypatch: pytest.MonkeyPa
         return real(a, b, q, r)
 
     monkeypatch.setattr(riccati.control, "dlqr", failing_at_negative_speed)
+    refuse_doubling(monkeypatch, [1])
     k, held = gain_schedule(np.array([0.2, -0.2, 0.3]), np.array([0.0, 0.0, 0.0]), TS, Q, R)
     assert held.tolist() == [False, True, False]
     np.testing.assert_array_equal(k[1], k[0])
@@ -258,6 +273,7 @@ def test_another_solver_error_is_not_swallowed(monkeypatch: pytest.MonkeyPatch) 
         raise TypeError("a bug")
 
     monkeypatch.setattr(riccati.control, "dlqr", broken)
+    refuse_doubling(monkeypatch)
     with pytest.raises(TypeError, match="a bug"):
         gain_schedule(np.array([0.2]), np.array([0.0]), TS, Q, R)
 

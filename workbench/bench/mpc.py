@@ -1,7 +1,9 @@
 """Benchmark: the MPC step for h in {4, 8, 16, 32}, side by side with python-control built every
 step and with ``control.optimal`` on the same problem; the constrained QP step; the growth
-exponent of the closed form in h; the LQR step (its gains precomputed along the reference by
-``control.dlqr``) beside the MPC's, and the time of that precomputation.
+exponent of the closed form in h; the LQR step (its gains precomputed along the reference)
+beside the MPC's, and the time of that precomputation: the batched doubling solver of
+:mod:`workbench.mpc.riccati` against ``control.dlqr`` at every sample (measured on a sample of
+the reference's samples in the same run and scaled).
 
 Every figure is the median over per-step timings (``perf_counter_ns``) of the controller's work
 along the paper scenario's reference, the robot held 5 cm / 0.05 rad off the reference so the
@@ -103,13 +105,15 @@ def suite(quick: bool) -> list[Figure]:
     t0 = time.perf_counter()
     lqr = make_lqr(context)
     build_s = time.perf_counter() - t0
+    dlqr_s = _dlqr_schedule_time(ref, ts, lqr, 8 if quick else 40)
     lqr_step = _per_step_median(lambda k: lqr.step(points[k].t, poses[k], points[k]), ks_all, passes)
     figures += [
         Figure("lqr_step", lqr_step * 1e6, "µs", "", None,
                f"median over {len(ks_all) * passes} steps, same reference and offset; {closed[4] / lqr_step:.2f}x faster "
                f"than the MPC closed form at h = 4, {closed[HORIZONS[-1]] / lqr_step:.1f}x at h = {HORIZONS[-1]}"),
         Figure("lqr_gain_schedule_build", build_s * 1e3, "ms", "", None,
-               f"control.dlqr at each of the {len(ref)} reference samples, once per run"),
+               f"the gains at each of the {len(ref)} reference samples (batched doubling DARE), once per run; "
+               f"control.dlqr at every sample: {dlqr_s * 1e3:.0f} ms ({dlqr_s / build_s:.0f}x)"),
     ]
     hs = np.array(HORIZONS, dtype=float)
     exponent = float(np.polyfit(np.log(hs), np.log([closed[h] for h in HORIZONS]), 1)[0])
@@ -119,3 +123,18 @@ def suite(quick: bool) -> list[Figure]:
     if not all(math.isfinite(f.value) for f in figures):
         raise RuntimeError("a benchmark figure is not finite")
     return figures
+
+
+def _dlqr_schedule_time(ref: Any, ts: float, lqr: Any, samples: int) -> float:
+    """``control.dlqr`` at ``samples`` of the reference's samples, scaled to all of them [s]."""
+    import control
+
+    from workbench.mpc.discrete import DISCRETISATIONS
+
+    ks = np.linspace(0, len(ref.v) - 1, samples).astype(int)
+    a, b = DISCRETISATIONS[lqr.settings.discretisation](ref.v[ks], ref.omega[ks], ts)
+    q, r, _ = lqr.settings.matrices()
+    t0 = time.perf_counter()
+    for k in range(samples):
+        control.dlqr(a[k], b[k], q, r)
+    return (time.perf_counter() - t0) / samples * len(ref.v)

@@ -15,7 +15,8 @@ Where (A(k), B(k)) is not stabilisable the Riccati equation has no solution: at 
 exactly (a reference at rest) e2 cannot be influenced. There the gain of the nearest earlier
 sample that has one is held (the first such sample's, at the start) and ``gain_held`` = 1 is
 recorded; a reference that is never stabilisable is refused. Gains are computed once per run for
-every sample, so a step is one 2×3 product.
+every sample (all at once by a doubling solver, checked, control.dlqr where it is not accepted:
+:mod:`workbench.mpc.riccati`), so a step is one 2×3 product.
 """
 
 from __future__ import annotations

@@ -1,9 +1,18 @@
 """Infinite-horizon discrete LQR gains of the tracking-error model along a reference.
 
-python-control's ``control.dlqr`` solves the discrete algebraic Riccati equation at each
-frozen operating point; :func:`gain_schedule` adds what a schedule along a reference needs
-(identical operating points solved once, samples with no stabilising solution held). Used by the
-LQR baseline (:mod:`workbench.controllers.lqr`).
+The gain at each frozen operating point is python-control's ``control.dlqr``. A schedule needs
+one per reference sample (301 for the paper's trajectory), and ``control.dlqr`` costs ~8 ms a call
+(SciPy's generic QZ solver), so :func:`gain_schedule` first solves every sample's 3 × 3 discrete
+algebraic Riccati equation at once with the structured doubling algorithm (:func:`doubling`; Chu,
+Fan, Lin & Wang, "Structure-preserving algorithms for periodic discrete-time algebraic Riccati
+equations", Int. J. Control 77, 2004; E. K.-W. Chu et al., Linear Algebra Appl. 396, 2005), which
+converges quadratically for a stabilisable and detectable pair, and keeps a sample's doubling gain
+only when it passes the checks of a stabilising solution: finite, the frozen closed loop
+A − B K Schur stable, and the equation's residual below :data:`RESIDUAL` relative to X. Every other
+sample goes to ``control.dlqr`` (identical operating points solved once); samples with no
+stabilising solution there are held from a neighbour. Tests compare the doubling gains with
+``control.dlqr`` at every sample of the shipped references. Used by the LQR baseline
+(:mod:`workbench.controllers.lqr`).
 """
 
 from __future__ import annotations
@@ -13,10 +22,67 @@ import numpy as np
 
 from workbench.mpc.discrete import DISCRETISATIONS
 
+#: largest relative residual ‖X − (AᵀXA − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q)‖ / max(1, ‖X‖) of a kept
+#: doubling solution (max-abs norms); converged solutions reach ~1e-14.
+RESIDUAL = 1e-10
+#: doubling steps: each squares the convergence factor, 60 is far past any stabilisable sample.
+STEPS = 60
+
+
+def _t(m: np.ndarray) -> np.ndarray:
+    return np.swapaxes(m, -1, -2)
+
+
+def doubling(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gains K (n, m, s) and a mask of the samples whose solution passed the checks, for the DARE
+    X = AᵀXA − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q of every pair (a[k], b[k]) at once.
+
+    The structured doubling iteration: A₀ = A, G₀ = B R⁻¹ Bᵀ, H₀ = Q; with W = I + GₖHₖ,
+    Aₖ₊₁ = Aₖ W⁻¹ Aₖ, Gₖ₊₁ = Gₖ + Aₖ W⁻¹ Gₖ Aₖᵀ, Hₖ₊₁ = Hₖ + Aₖᵀ Hₖ W⁻¹ Aₖ, and Hₖ → X.
+    K = (R + BᵀXB)⁻¹ BᵀXA. A sample fails the checks when X is not finite, A − BK is not Schur
+    stable or the residual exceeds :data:`RESIDUAL`; its gain is then NaN.
+
+    Examples
+    --------
+    >>> k, ok = doubling(np.ones((1, 1, 1)), np.ones((1, 1, 1)), np.ones((1, 1)), np.ones((1, 1)))
+    >>> round(float(k[0, 0, 0]), 12), ok.tolist()     # x = 1 + x − x²/(1 + x): x = φ, k = φ/(1 + φ)
+    (0.61803398875, [True])
+    """
+    eye = np.eye(a.shape[-1])
+    g = b @ np.linalg.solve(r, _t(b))
+    h = np.broadcast_to(q, a.shape).copy()
+    ak = a.copy()
+    with np.errstate(all="ignore"):
+        for _ in range(STEPS):
+            w = eye + g @ h
+            try:
+                wa, wg = np.linalg.solve(w, ak), np.linalg.solve(w, g)
+            except np.linalg.LinAlgError:
+                break
+            h_next = h + _t(ak) @ h @ wa
+            g, ak = g + ak @ wg @ _t(ak), ak @ wa
+            change = np.abs(h_next - h).max(axis=(1, 2))
+            h = 0.5 * (h_next + _t(h_next))
+            if not np.all(change <= 1e-15 * np.maximum(1.0, np.abs(h).max(axis=(1, 2)))):
+                continue
+            break
+        btx = _t(b) @ h
+        try:
+            k = np.linalg.solve(r + btx @ b, btx @ a)
+        except np.linalg.LinAlgError:
+            return np.full(b.shape[:1] + _t(b).shape[1:], np.nan), np.zeros(a.shape[0], dtype=bool)
+        residual = np.abs(_t(a) @ h @ (a - b @ k) + q - h).max(axis=(1, 2))
+        scale = np.maximum(1.0, np.abs(h).max(axis=(1, 2)))
+        finite = np.isfinite(k).all(axis=(1, 2)) & np.isfinite(h).all(axis=(1, 2))
+        closed = np.where(finite[:, None, None], a - b @ k, 0.0)
+        stable = np.abs(np.linalg.eigvals(closed)).max(axis=1) < 1.0
+        ok = finite & stable & (residual <= RESIDUAL * scale)
+    return np.where(ok[:, None, None], k, np.nan), ok
+
 
 def gain_schedule(v_r: np.ndarray, omega_r: np.ndarray, ts: float, q: np.ndarray, r: np.ndarray,
                   method: str = "euler") -> tuple[np.ndarray, np.ndarray]:
-    """K(k) (n, 2, 3) from ``control.dlqr`` at each operating point, and which were held.
+    """K(k) (n, 2, 3), ``control.dlqr``'s gain at each operating point, and which were held.
 
     Parameters
     ----------
@@ -48,7 +114,11 @@ def gain_schedule(v_r: np.ndarray, omega_r: np.ndarray, ts: float, q: np.ndarray
     gains = np.full((n, 2, 3), np.nan)
     held = np.zeros(n, dtype=bool)
     cache: dict[bytes, np.ndarray] = {}
+    fast, ok = doubling(a, b, np.asarray(q, float), np.asarray(r, float)) if n else (gains, held)
     for k in range(n):
+        if ok[k]:
+            gains[k] = fast[k]
+            continue
         key = a[k].tobytes() + b[k].tobytes()
         if key not in cache:
             try:

@@ -1,0 +1,92 @@
+"""The batched doubling DARE solver of workbench.mpc.riccati against python-control's
+``control.dlqr`` (SciPy's QZ solver, the reference the schedule's gains are defined by), and
+against what a stabilising solution must satisfy."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from workbench.mpc import riccati
+from workbench.mpc.discrete import DISCRETISATIONS
+from workbench.mpc.riccati import doubling, gain_schedule
+from workbench.scenario import load_scenario
+
+Q = np.diag([1.0, 40.0, 0.1])
+R = np.diag([1e-3, 1e-3])
+# control.dlqr's own accuracy on these weights (Q/R up to 4e4) is ~1e-9 relative (tests/test_lqr_law.py
+# measures it against the Riccati recursion); two solvers of the same equation agree to a few times that.
+TOL = 1e-7
+
+
+def dlqr_gains(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    return np.array([control.dlqr(a[k], b[k], q, r)[0] for k in range(a.shape[0])])
+
+
+@pytest.mark.parametrize("scenario", ["scenarios/paper.toml", "scenarios/figure8.toml"])
+@pytest.mark.parametrize("method", ["euler", "zoh", "tustin"])
+def test_every_sample_of_the_shipped_references_equals_control_dlqr(scenario: str, method: str) -> None:
+    ref = load_scenario(scenario).reference()
+    step = max(1, len(ref.v) // 60)                       # 60 samples of each reference: dlqr is slow
+    a, b = DISCRETISATIONS[method](ref.v[::step], ref.omega[::step], ref.ts)
+    k, ok = doubling(a, b, Q, R)
+    assert ok.all()
+    np.testing.assert_allclose(k, dlqr_gains(a, b, Q, R), rtol=TOL, atol=TOL)
+
+
+def test_random_weights_and_operating_points_equal_control_dlqr() -> None:
+    rng = np.random.default_rng(7)
+    v, w = rng.uniform(-0.6, 0.6, 40), rng.uniform(-3.0, 3.0, 40)
+    a, b = DISCRETISATIONS["euler"](v, w, 0.1)
+    for _ in range(3):
+        m = rng.normal(size=(3, 3))
+        q = m @ m.T + np.diag(rng.uniform(0.01, 50.0, 3))
+        r = np.diag(rng.uniform(1e-4, 1.0, 2))
+        k, ok = doubling(a, b, q, r)
+        assert ok.all()
+        np.testing.assert_allclose(k, dlqr_gains(a, b, q, r), rtol=TOL, atol=TOL)
+
+
+def test_the_gains_solve_the_riccati_equation_and_stabilise_the_frozen_loop() -> None:
+    a, b = DISCRETISATIONS["zoh"](np.array([0.3, -0.2]), np.array([1.0, -0.4]), 0.1)
+    k, ok = doubling(a, b, Q, R)
+    assert ok.all()
+    for i in range(2):
+        x = control.dare(a[i], b[i], Q, R)[0]                 # SciPy's solution of the same equation
+        np.testing.assert_allclose(k[i], np.linalg.solve(R + b[i].T @ x @ b[i], b[i].T @ x @ a[i]), rtol=TOL, atol=TOL)
+        assert np.abs(np.linalg.eigvals(a[i] - b[i] @ k[i])).max() < 1.0
+
+
+def test_a_sample_at_rest_is_rejected_and_its_neighbours_kept() -> None:
+    # v_r = ω_r = 0: e2 is uncontrollable with eigenvalue 1 and weighted by Q, no stabilising X exists
+    a, b = DISCRETISATIONS["euler"](np.array([0.2, 0.0, 0.3]), np.array([0.5, 0.0, 0.5]), 0.1)
+    k, ok = doubling(a, b, Q, R)
+    assert ok.tolist() == [True, False, True]
+    assert np.isnan(k[1]).all() and np.isfinite(k[[0, 2]]).all()
+    with pytest.raises((np.linalg.LinAlgError, ValueError, control.ControlArgument)):
+        control.dlqr(a[1], b[1], Q, R)                        # the reference agrees: no solution
+
+
+def test_an_unconverged_solution_is_rejected(monkeypatch: pytest.MonkeyPatch) -> None:
+    # One doubling step is far from converged on these weights: the residual check must refuse it,
+    # and the schedule then takes control.dlqr's gain.
+    a, b = DISCRETISATIONS["euler"](np.array([0.2]), np.array([0.5]), 0.1)
+    monkeypatch.setattr(riccati, "STEPS", 1)
+    k, ok = doubling(a, b, Q, R)
+    assert ok.tolist() == [False]
+    gains, held = gain_schedule(np.array([0.2]), np.array([0.5]), 0.1, Q, R)
+    assert not held.any()
+    np.testing.assert_allclose(gains[0], control.dlqr(a[0], b[0], Q, R)[0], rtol=TOL, atol=TOL)
+
+
+def test_the_schedule_takes_doubling_gains_without_calling_dlqr(monkeypatch: pytest.MonkeyPatch) -> None:
+    def forbidden(*args):  # type: ignore[no-untyped-def]
+        raise AssertionError("control.dlqr called for a sample the doubling solved")
+
+    ref = load_scenario("scenarios/paper.toml").reference()
+    expected = dlqr_gains(*DISCRETISATIONS["euler"](ref.v[:5], ref.omega[:5], ref.ts), Q, R)
+    monkeypatch.setattr(riccati.control, "dlqr", forbidden)
+    gains, held = gain_schedule(ref.v, ref.omega, ref.ts, Q, R)
+    assert not held.any() and gains.shape == (len(ref.v), 2, 3)
+    np.testing.assert_allclose(gains[:5], expected, rtol=TOL, atol=TOL)
