@@ -68,13 +68,17 @@ def test_a_sample_at_rest_is_rejected_and_its_neighbours_kept() -> None:
         control.dlqr(a[1], b[1], Q, R)                        # the reference agrees: no solution
 
 
-def test_an_unconverged_solution_is_rejected(monkeypatch: pytest.MonkeyPatch) -> None:
-    # One doubling step is far from converged on these weights: the residual check must refuse it,
-    # and the schedule then takes control.dlqr's gain.
-    a, b = DISCRETISATIONS["euler"](np.array([0.2]), np.array([0.5]), 0.1)
+def test_an_unconverged_solution_is_rejected_sample_by_sample(monkeypatch: pytest.MonkeyPatch) -> None:
+    # One doubling step is far from converged on the error model: the residual check must refuse
+    # it, and the schedule then takes control.dlqr's gain. With A = 0 one step is exact (X = Q,
+    # K = 0), so in the same batch that sample is kept.
+    a, b = DISCRETISATIONS["euler"](np.array([0.2, 0.3]), np.array([0.5, 0.1]), 0.1)
+    a[1] = 0.0
     monkeypatch.setattr(riccati, "STEPS", 1)
     k, ok = doubling(a, b, Q, R)
-    assert ok.tolist() == [False]
+    assert ok.tolist() == [False, True]
+    assert np.isnan(k[0]).all() and np.array_equal(k[1], np.zeros((2, 3)))
+    a, b = a[:1], b[:1]
     gains, held = gain_schedule(np.array([0.2]), np.array([0.5]), 0.1, Q, R)
     assert not held.any()
     np.testing.assert_allclose(gains[0], control.dlqr(a[0], b[0], Q, R)[0], rtol=TOL, atol=TOL)
@@ -90,3 +94,36 @@ def test_the_schedule_takes_doubling_gains_without_calling_dlqr(monkeypatch: pyt
     gains, held = gain_schedule(ref.v, ref.omega, ref.ts, Q, R)
     assert not held.any() and gains.shape == (len(ref.v), 2, 3)
     np.testing.assert_allclose(gains[:5], expected, rtol=TOL, atol=TOL)
+
+
+def test_a_solution_that_does_not_stabilise_is_rejected() -> None:
+    # x(k+1) = 2x + u with no state weight: x = 0 solves the DARE (K = 0, the loop stays at 2) and
+    # the doubling iteration from H = Q = 0 stays there; the stabilising solution is x = 3,
+    # K = 2·3/(1 + 3) = 1.5 by hand, which control.dlqr finds.
+    a, b, q, r = np.full((1, 1, 1), 2.0), np.ones((1, 1, 1)), np.zeros((1, 1)), np.ones((1, 1))
+    k, ok = doubling(a, b, q, r)
+    assert ok.tolist() == [False] and np.isnan(k).all()
+    assert float(control.dlqr(a[0], b[0], q, r)[0][0, 0]) == pytest.approx(1.5, rel=1e-12)
+
+
+def test_a_sample_with_no_solution_raises_no_warning() -> None:
+    import warnings
+
+    a, b = DISCRETISATIONS["euler"](np.zeros(2), np.zeros(2), 0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _, ok = doubling(a, b, Q, R)
+    assert not ok.any()
+
+
+def test_weights_given_as_integer_lists_give_the_float_gains() -> None:
+    v, w = np.array([0.2, -0.4]), np.array([0.5, 2.0])
+    ints = gain_schedule(v, w, 0.1, [[1, 0, 0], [0, 40, 0], [0, 0, 1]], [[1, 0], [0, 2]])[0]   # type: ignore[arg-type]
+    floats = gain_schedule(v, w, 0.1, np.diag([1.0, 40.0, 1.0]), np.diag([1.0, 2.0]))[0]
+    np.testing.assert_array_equal(ints, floats)
+
+
+def test_a_reference_without_samples_is_refused_word_for_word() -> None:
+    with pytest.raises(ValueError) as exc:
+        gain_schedule(np.zeros(0), np.zeros(0), 0.1, Q, R)
+    assert str(exc.value) == "the reference has no samples; LQR has no gain"

@@ -25,8 +25,9 @@ from workbench.mpc.discrete import DISCRETISATIONS
 #: largest relative residual ‖X − (AᵀXA − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q)‖ / max(1, ‖X‖) of a kept
 #: doubling solution (max-abs norms); converged solutions reach ~1e-14.
 RESIDUAL = 1e-10
-#: doubling steps: each squares the convergence factor, 60 is far past any stabilisable sample.
-STEPS = 60
+#: doubling steps: each squares the convergence factor, so 40 are far past any stabilisable sample
+#: (a factor of 0.9999 per sample is 1e-15 after 19 steps); there is no early exit.
+STEPS = 40
 
 
 def _t(m: np.ndarray) -> np.ndarray:
@@ -34,13 +35,14 @@ def _t(m: np.ndarray) -> np.ndarray:
 
 
 def doubling(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Gains K (n, m, s) and a mask of the samples whose solution passed the checks, for the DARE
+    """Gains K (n, m, s), NaN where refused, and a mask of the samples kept, for the DARE
     X = AᵀXA − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q of every pair (a[k], b[k]) at once.
 
     The structured doubling iteration: A₀ = A, G₀ = B R⁻¹ Bᵀ, H₀ = Q; with W = I + GₖHₖ,
-    Aₖ₊₁ = Aₖ W⁻¹ Aₖ, Gₖ₊₁ = Gₖ + Aₖ W⁻¹ Gₖ Aₖᵀ, Hₖ₊₁ = Hₖ + Aₖᵀ Hₖ W⁻¹ Aₖ, and Hₖ → X.
-    K = (R + BᵀXB)⁻¹ BᵀXA. A sample fails the checks when X is not finite, A − BK is not Schur
-    stable or the residual exceeds :data:`RESIDUAL`; its gain is then NaN.
+    Aₖ₊₁ = Aₖ W⁻¹ Aₖ, Gₖ₊₁ = Gₖ + Aₖ W⁻¹ Gₖ Aₖᵀ, Hₖ₊₁ = Hₖ + Aₖᵀ Hₖ W⁻¹ Aₖ, and Hₖ → X
+    (:data:`STEPS` steps). K = (R + BᵀXB)⁻¹ BᵀXA. A sample is kept when the residual of X is at most
+    :data:`RESIDUAL` (relative; NaN and ∞ are not) and A − BK is Schur stable: from Q = 0 the
+    iteration can settle on a solution that does not stabilise, which the reference solver avoids.
 
     Examples
     --------
@@ -48,35 +50,22 @@ def doubling(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
     >>> round(float(k[0, 0, 0]), 12), ok.tolist()     # x = 1 + x − x²/(1 + x): x = φ, k = φ/(1 + φ)
     (0.61803398875, [True])
     """
-    eye = np.eye(a.shape[-1])
+    eye = np.identity(len(q))
     g = b @ np.linalg.solve(r, _t(b))
     h = np.broadcast_to(q, a.shape).copy()
     ak = a.copy()
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"):                  # a sample with no solution overflows to NaN
         for _ in range(STEPS):
             w = eye + g @ h
-            try:
-                wa, wg = np.linalg.solve(w, ak), np.linalg.solve(w, g)
-            except np.linalg.LinAlgError:
-                break
-            h_next = h + _t(ak) @ h @ wa
-            g, ak = g + ak @ wg @ _t(ak), ak @ wa
-            change = np.abs(h_next - h).max(axis=(1, 2))
-            h = 0.5 * (h_next + _t(h_next))
-            if not np.all(change <= 1e-15 * np.maximum(1.0, np.abs(h).max(axis=(1, 2)))):
-                continue
-            break
+            wa, wg = np.linalg.solve(w, ak), np.linalg.solve(w, g)
+            h, g, ak = h + _t(ak) @ h @ wa, g + ak @ wg @ _t(ak), ak @ wa
+        h = 0.5 * (h + _t(h))
         btx = _t(b) @ h
-        try:
-            k = np.linalg.solve(r + btx @ b, btx @ a)
-        except np.linalg.LinAlgError:
-            return np.full(b.shape[:1] + _t(b).shape[1:], np.nan), np.zeros(a.shape[0], dtype=bool)
+        k = np.linalg.solve(r + btx @ b, btx @ a)
         residual = np.abs(_t(a) @ h @ (a - b @ k) + q - h).max(axis=(1, 2))
-        scale = np.maximum(1.0, np.abs(h).max(axis=(1, 2)))
-        finite = np.isfinite(k).all(axis=(1, 2)) & np.isfinite(h).all(axis=(1, 2))
-        closed = np.where(finite[:, None, None], a - b @ k, 0.0)
-        stable = np.abs(np.linalg.eigvals(closed)).max(axis=1) < 1.0
-        ok = finite & stable & (residual <= RESIDUAL * scale)
+        ok = residual <= RESIDUAL * np.maximum(1.0, np.abs(h).max(axis=(1, 2)))
+    closed = a[ok] - b[ok] @ k[ok]
+    ok[ok] = np.abs(np.linalg.eigvals(closed)).max(axis=1, initial=0.0) < 1.0
     return np.where(ok[:, None, None], k, np.nan), ok
 
 
@@ -90,8 +79,8 @@ def gain_schedule(v_r: np.ndarray, omega_r: np.ndarray, ts: float, q: np.ndarray
         Reference speed [m/s] and turn rate [rad/s] per sample, shape (n,).
     ts : float
         Sample time [s].
-    q, r : numpy.ndarray
-        Q (3, 3) PSD and R (2, 2) PD.
+    q, r : array_like
+        Q (3, 3) PSD and R (2, 2) PD (arrays or nested lists).
     method : str
         Discretisation (:data:`workbench.mpc.discrete.DISCRETISATIONS`).
 
@@ -114,7 +103,9 @@ def gain_schedule(v_r: np.ndarray, omega_r: np.ndarray, ts: float, q: np.ndarray
     gains = np.full((n, 2, 3), np.nan)
     held = np.zeros(n, dtype=bool)
     cache: dict[bytes, np.ndarray] = {}
-    fast, ok = doubling(a, b, np.asarray(q, float), np.asarray(r, float)) if n else (gains, held)
+    if n == 0:
+        raise ValueError("the reference has no samples; LQR has no gain")
+    fast, ok = doubling(a, b, q, r)
     for k in range(n):
         if ok[k]:
             gains[k] = fast[k]
