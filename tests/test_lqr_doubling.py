@@ -127,3 +127,30 @@ def test_a_reference_without_samples_is_refused_word_for_word() -> None:
     with pytest.raises(ValueError) as exc:
         gain_schedule(np.zeros(0), np.zeros(0), 0.1, Q, R)
     assert str(exc.value) == "the reference has no samples; LQR has no gain"
+
+
+def test_the_residual_threshold_is_relative_to_max_one_and_x_sample_by_sample(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Scalar x+ = a·x + u, q = 0.5, r = 1, one doubling step: X₁ = q + a²q/(1 + q) by hand, whose
+    # DARE residual |a²X − a²X²/(1 + X) + q − X| grows with a. Pick a (bisection on the hand formula)
+    # where it is 1.5 × RESIDUAL and where it is 0.6 × RESIDUAL, with X < 1 so the scale is 1; a third
+    # sample with a large X (no input) shares the batch and must not loosen the others' scale.
+    monkeypatch.setattr(riccati, "STEPS", 1)
+    q = 0.5
+
+    def residual(a: float) -> float:
+        x = q + a * a * q / (1.0 + q)
+        return abs(a * a * x - a * a * x * x / (1.0 + x) + q - x)
+
+    def a_for(target: float) -> float:
+        lo, hi = 0.0, 0.5
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if residual(mid) < target else (lo, mid)
+        return lo
+
+    a_out, a_in = a_for(1.5 * riccati.RESIDUAL), a_for(0.6 * riccati.RESIDUAL)
+    a = np.array([a_out, a_in, 1000.0]).reshape(3, 1, 1)
+    b = np.array([1.0, 1.0, 0.0]).reshape(3, 1, 1)       # the third: no input, X₁ = q(1 + a²) = 5e5
+    k, ok = doubling(a, b, np.array([[q]]), np.ones((1, 1)))
+    assert ok.tolist() == [False, True, False]
+    assert np.isnan(k[0]).all() and k[1, 0, 0] == pytest.approx(a_in * (x := q + a_in * a_in * q / (1.0 + q)) / (1.0 + x), rel=1e-12)

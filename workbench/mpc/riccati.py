@@ -65,7 +65,7 @@ def doubling(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: np.ndarray) -> tupl
         residual = np.abs(_t(a) @ h @ (a - b @ k) + q - h).max(axis=(1, 2))
         ok = residual <= RESIDUAL * np.maximum(1.0, np.abs(h).max(axis=(1, 2)))
     closed = a[ok] - b[ok] @ k[ok]
-    ok[ok] = np.abs(np.linalg.eigvals(closed)).max(axis=1, initial=0.0) < 1.0
+    ok[ok] = np.abs(np.linalg.eigvals(closed)).max(axis=1) < 1.0
     return np.where(ok[:, None, None], k, np.nan), ok
 
 
