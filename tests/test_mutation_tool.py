@@ -38,3 +38,35 @@ def test_two_processes_writing_at_once_lose_nothing(tmp_path):
         p.join(60)
     assert [p.exitcode for p in procs] == [0, 0]
     assert json.loads(path.read_text()) == {f"{p}{i}": {"killed": i} for p in "ab" for i in range(25)}
+
+
+# --- counting: timeouts, re-runs by name --------------------------------------------------------
+
+def test_a_timeout_is_not_a_kill_until_it_repeats():
+    # the tool tests every timeout again and writes "killed" for a repeated one; a bare timeout
+    # (never re-tested) is not counted as killed
+    killed, survived, other, count, total = mutation.tally({"m.a": "killed", "m.b": "timeout", "m.c": "survived"})
+    assert (killed, survived, other, count, total) == (["m.a"], ["m.c"], ["m.b"], 1, 3)
+
+
+def test_a_re_run_by_name_replaces_only_the_re_tested_results():
+    previous = {"total": 5, "killed": 3, "killed_names": ["m.a", "m.b", "m.c"], "survived": ["m.d"],
+                "other": {"m.e": "suspicious"}}
+    # m.b was a false kill (a timeout under load): re-tested, it survives; m.d is now killed
+    killed, survived, other, count, total = mutation.tally({"m.b": "survived", "m.d": "killed"}, previous)
+    assert killed == ["m.a", "m.c", "m.d"] and survived == ["m.b"] and other == ["m.e"]
+    assert (count, total) == (3, 5)
+
+
+def test_a_run_without_names_carries_its_killed_count():
+    previous = {"total": 10, "killed": 8, "survived": ["m.x", "m.y"]}
+    killed, survived, _, count, total = mutation.tally({"m.x": "killed", "m.y": "survived"}, previous)
+    assert (killed, survived, count, total) == (["m.x"], ["m.y"], 9, 10)
+
+
+def test_names_select_any_mutant_of_the_same_source_by_glob():
+    previous = {"source_sha256": "s", "killed_names": ["w.f__mutmut_1", "w.g__mutmut_2"], "survived": ["w.f__mutmut_3"],
+                "other": {"w.h__mutmut_4": "timeout"}}
+    assert mutation.rerunnable(previous, "s", ["*f__mutmut_*"]) == ["w.f__mutmut_1", "w.f__mutmut_3"]
+    assert mutation.rerunnable(previous, "s") == ["w.f__mutmut_3", "w.h__mutmut_4"]      # survivors and unfinished
+    assert mutation.rerunnable(previous, "other source", ["*"]) is None

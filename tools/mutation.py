@@ -6,6 +6,7 @@
     python tools/mutation.py --list               # the modules and their focused tests
     python tools/mutation.py --table              # the scores of the last runs, as a Markdown table
     python tools/mutation.py -m metrics --survivors   # only the last run's survivors again (after new tests)
+    python tools/mutation.py -m metrics --names '*x_mean__mutmut_1?'   # chosen mutants again
 
 Each module of ``[modules]`` in ``tools/mutation.toml`` names its source file and a focused test
 selection (test files or globs of them, node ids, the module itself for its doctests). For each
@@ -13,8 +14,11 @@ module the script copies the project into ``.mutation/<tag>/<module>/`` (``<tag>
 ``worktree`` or the revision), writes a ``[tool.mutmut]`` table that mutates that one file and
 runs that selection, and runs ``mutmut run`` there; mutmut forks one child per mutant and runs
 only the tests of the selection that call the mutated function, fastest first, stopping at the
-first failure. The score is killed / total, where "killed" includes timeouts, and mutants no
-test covers count as survivors.
+first failure. The score is killed / total; mutants no test covers count as survivors. A mutant
+whose tests ran past mutmut's time limit is tested again on its own, and counts as killed only if
+it times out again (a mutant that makes a test loop forever is caught by the limit; on a loaded
+machine a slow but passing test also hits it, and such a mutant is a survivor, not a kill). The
+confirmed timeouts are listed in the summary and printed with the score.
 
 Every surviving mutant is either listed as equivalent in ``tools/mutation.toml`` (the function,
 the mutated line and the reason no test can tell it from the original) or printed as
@@ -33,6 +37,7 @@ import argparse
 import ast
 import datetime
 import difflib
+import fnmatch
 import glob
 import hashlib
 import json
@@ -52,7 +57,9 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = Path(__file__).with_suffix(".toml")
 
 #: mutmut's result words → our classes.
-KILLED = {"killed", "timeout", "caught by type check", "segfault"}
+KILLED = {"killed", "caught by type check", "segfault"}
+#: mutmut's word for a mutant whose tests hit the time limit: tested again, killed if it repeats.
+TIMEOUT = "timeout"
 SURVIVED = {"survived", "no tests"}
 _MUTANT = re.compile(r"^(?P<func>.+)__mutmut_(?P<n>\d+|orig)$")
 
@@ -245,18 +252,42 @@ def revision(rev: str | None) -> dict:  # type: ignore[return]
         fail(f"argument --rev: {rev!r} is not a commit of {ROOT}")
 
 
-def rerunnable(previous: dict | None, sha: str) -> list[str] | None:
-    """The survivors (and unfinished mutants) of ``previous`` to test again, or None when
-    ``previous`` is no complete run of this same source (mutant names would not match)."""
+def rerunnable(previous: dict | None, sha: str, names: list[str] | None = None) -> list[str] | None:
+    """The mutants of ``previous`` to test again — its survivors and unfinished mutants, or with
+    ``names`` (globs) every mutant of the run whose name matches —, or None when ``previous`` is no
+    complete run of this same source (mutant names would not match)."""
     if not previous or "survived" not in previous or previous.get("source_sha256") != sha:
         return None
+    if names:
+        everyone = previous.get("killed_names", []) + previous["survived"] + list(previous.get("other", {}))
+        return sorted(n for n in everyone if any(fnmatch.fnmatchcase(n, g) for g in names))
     return sorted(previous["survived"] + list(previous.get("other", {})))
 
 
+def tally(status: dict[str, str], previous: dict | None = None) -> tuple[list[str], list[str], list[str], int, int]:
+    """(killed, survived, other, killed count, total) of a run whose results are ``status``; with
+    ``previous`` (the entry of the run whose mutants ``status`` re-tests) the mutants not re-tested
+    keep that run's result: by name when it recorded them, else as its killed count."""
+    def kind(s: str) -> str:
+        return "killed" if s in KILLED else "survived" if s in SURVIVED else "other"
+
+    carried = 0
+    result = {n: kind(s) for n, s in status.items()}
+    if previous is not None and "killed_names" in previous:
+        result = {**{n: "killed" for n in previous["killed_names"]}, **{n: "survived" for n in previous["survived"]},
+                  **{n: "other" for n in previous.get("other", {})}, **result}
+    elif previous is not None:
+        carried = previous["killed"]
+    groups = {k: sorted(n for n, v in result.items() if v == k) for k in ("killed", "survived", "other")}
+    total = previous["total"] if previous is not None else len(status)
+    return groups["killed"], groups["survived"], groups["other"], carried + len(groups["killed"]), total
+
+
 def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, jobs: int, quiet: bool,
-               previous: dict | None = None) -> dict:
-    """Measure ``module``; with ``previous`` (its last entry) test only that run's survivors again
-    when the source is unchanged, counting its killed mutants as killed."""
+               previous: dict | None = None, names: list[str] | None = None) -> dict:
+    """Measure ``module``; with ``previous`` (its last entry) test only that run's survivors (or,
+    with ``names``, its mutants matching those globs) again when the source is unchanged, the
+    others keeping their result."""
     work = base / module
     if previous and "source_sha256" not in previous and (work / spec["source"]).is_file():
         # a run before hashes were kept: its copy of the source is still there to hash
@@ -266,11 +297,15 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
         print(f"== {module}: {spec['source']} does not exist at {rev or 'the work tree'}", flush=True)
         return {"module": module, "source": spec["source"], "absent": True}
     sha = hashlib.sha256((work / spec["source"]).read_bytes()).hexdigest()
-    again = rerunnable(previous, sha) if previous is not None else None
+    again = rerunnable(previous, sha, names) if previous is not None else None
+    if names and (again is None or not previous or "killed_names" not in previous):
+        print(f"   {module}: --names needs an earlier complete run of this source that recorded its mutants' "
+              "names (runs since 15 Dec 2026, 21:00 UTC); run the module in full first", flush=True)
+        return previous or {"module": module, "error": "no run to re-test by name", "wall_s": 0.0}
     if previous is not None and again is None:
         print(f"   {module}: no earlier complete run of this source; measuring every mutant", flush=True)
     print(f"== {module}: {spec['source']} against {len(tests)} test selection(s)"
-          + (f", {len(again)} earlier survivor(s) only" if again is not None else ""), flush=True)
+          + (f", {len(again)} mutant(s) of the earlier run only" if again is not None else ""), flush=True)
     load = os.getloadavg()[0]
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     measured = revision(rev)   # the commit copied, taken now: commits made during the run are not in it
@@ -281,22 +316,25 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
     if proc.returncode != 0 and not status:
         print(f"   mutmut failed (exit {proc.returncode}); see {base / f'{module}.log'}", flush=True)
         return {"module": module, "error": f"mutmut exit {proc.returncode}", "wall_s": round(wall, 1)}
-    if again is not None and previous is not None:
+    if again is not None:
         status = {n: status.get(n, "not checked") for n in again}
-        before_killed, total = previous["killed"], previous["total"]
-    else:
-        before_killed, total = 0, len(status)
-    killed = sorted(n for n, s in status.items() if s in KILLED)
-    survived = sorted(n for n, s in status.items() if s in SURVIVED)
-    other = sorted(n for n, s in status.items() if s not in KILLED | SURVIVED)
+    timeouts = sorted(n for n, s in status.items() if s == TIMEOUT)
+    if timeouts:
+        print(f"   {len(timeouts)} timeout(s): testing each again on its own", flush=True)
+        mutmut(work, "run", "--max-children", "1", *timeouts, log=base / f"{module}.timeouts.log")
+        retest = results(work)
+        status.update({n: "killed" if retest.get(n) == TIMEOUT else retest.get(n, "not checked") for n in timeouts})
+        timeouts = [n for n in timeouts if retest.get(n) == TIMEOUT]
+    if again is not None and previous:
+        timeouts = sorted(set(previous.get("timeouts", [])) - set(again) | set(timeouts))
+    killed, survived, other, killed_count, total = tally(status, previous if again is not None else None)
     diffs = mutant_diffs(work, spec["source"], survived + other)
     equivalent, unexplained, stale = classify(survived, diffs, spec)
-    killed_count = before_killed + len(killed)
     score = killed_count / total if total else float("nan")
-    print(f"   {killed_count}/{total} killed ({100 * score:.1f} %), {len(survived)} survived "
+    print(f"   {killed_count}/{total} killed ({100 * score:.1f} %; {len(timeouts)} by a repeated timeout), {len(survived)} survived "
           f"({len(equivalent)} equivalent, {len(unexplained)} unexplained), {len(other)} other, {wall:.0f} s", flush=True)
     for name in unexplained + other:
-        what = status[name] if name in other else "unexplained"
+        what = status.get(name, (previous or {}).get("other", {}).get(name, "other")) if name in other else "unexplained"
         if quiet:
             print(f"   [{what}] {name}: {change_of(diffs.get(name, '')) or '(no diff)'}", flush=True)
         else:
@@ -305,7 +343,7 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
         print(f"   [stale equivalent] {e['function']}: {e['change']}", flush=True)
     rerun = {"survivors_of": {k: previous.get(k) for k in ("started", "commit", "dirty")}} if again is not None and previous else {}
     return {"module": module, "source": spec["source"], "source_sha256": sha, "tests": tests, "total": total,
-            "killed": killed_count, **rerun,
+            "killed": killed_count, "killed_names": killed, "timeouts": timeouts, **rerun,
             "survived": survived, "equivalent": equivalent, "unexplained": unexplained,
             "other": {n: status[n] for n in other}, "stale_equivalent": stale, "score": score,
             "wall_s": round(wall, 1), "started": started, "load_average": round(load, 2), "jobs": jobs,
@@ -372,6 +410,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--list", action="store_true", help="list the modules and their focused tests")
     parser.add_argument("--survivors", action="store_true", help="test only the last run's survivors again (same "
                                                                  "source only; its killed mutants stay killed)")
+    parser.add_argument("--names", action="append", default=[], metavar="GLOB",
+                        help="test only the last run's mutants whose names match GLOB again (repeatable; same source, "
+                             "the others keep their result)")
     parser.add_argument("--quiet", action="store_true", help="unexplained survivors by name and mutated line, no diffs")
     parser.add_argument("--table", action="store_true", help="print the last scores (of --rev or the work tree) "
                                                              "as Markdown and stop")
@@ -409,9 +450,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     base.mkdir(parents=True, exist_ok=True)
     for name in names:
-        previous = summary.get(name, {}) if args.survivors else None
+        previous = summary.get(name, {}) if args.survivors or args.names else None
         summary = save_entry(summary_path, name, run_module(name, modules[name], cfg, args.rev, base, args.jobs,
-                                                            args.quiet, previous))
+                                                            args.quiet, previous, args.names))
     print()
     print(table(summary, names))
     print(f"summary: {summary_path}")
