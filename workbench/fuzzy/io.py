@@ -219,10 +219,11 @@ def migrate_text(text: str, source: str = "rulebase") -> tuple[str, bool]:
         problems += exc.problems
     if problems:
         raise InputError(problems)
-    out = rewrite(text, rb, source)
-    out = out.replace("\n[binding]", "\n# How the robot's tracking controller reads and drives this system (workbench "
-                                     "migrate moved\n# it here from the variables; see docs/rulebases.md).\n[binding]", 1)
-    return out, True
+    # the [binding] table rewrite() added is the file's last table; a "[binding]" line earlier on can
+    # only be inside a multi-line string (notes), which must keep its text
+    head, header, tail = rewrite(text, rb, source).rpartition("\n[binding]\n")
+    return (head + "\n# How the robot's tracking controller reads and drives this system (workbench migrate moved\n"
+            "# it here from the variables; see docs/rulebases.md)." + header + tail), True
 
 
 def migrate(path: str | Path, out: str | Path | None = None) -> bool:
