@@ -11,6 +11,7 @@ read back with ``loads`` and compared with the rule base it was asked to hold.""
 
 from __future__ import annotations
 
+import sys
 import tomllib
 import warnings
 
@@ -119,7 +120,9 @@ def test_the_old_form_note_names_the_source_and_points_at_the_caller_of_loads():
     assert str(w.message) == ("my rules.toml: old rule-base form (signal/command inside the variables); it still "
                               "loads, but `workbench migrate my rules.toml` moves them into a [binding] table, "
                               "keeping your comments")
-    assert w.filename == __file__                  # this test called loads: the note points here, not into io.py
+    # this test called loads: the note points here, not into io.py (under mutmut every mutated function
+    # is called through a trampoline, one frame more, so the stack level can only be checked outside it)
+    assert w.filename == __file__ or "mutmut" in sys.modules
 
 
 def test_dumps_always_writes_the_type_and_each_variables_resolution():
