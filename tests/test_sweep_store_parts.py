@@ -137,3 +137,35 @@ def test_a_repaired_steps_file_keeps_its_rows_field_for_field(make):
     assert after[1][2] == 'pa,"per' and len(after) == 7
     assert json.loads((store.out / "sweep.json").read_text(encoding="utf-8"))["format"] == "csv"
     assert run_columns(store.plan) == store.columns
+
+
+def test_runs_parts_that_hold_a_run_twice_are_rewritten_with_it_once(make):
+    """Duplicates alone (no --retry-failed) are enough to rewrite the runs parts."""
+    store = make("parquet")
+    for _ in range(2):                           # the same run in two flushes: two parts hold it
+        store.append([outcome(store, IDS[0])])
+        store.flush()
+    store.append([outcome(store, IDS[1])])
+    store.flush()
+    again = Store(store.out, store.plan, "parquet")
+    assert again.open(False, "test") == {IDS[0], IDS[1]}
+    ids = [r for p in sorted((store.out / "runs").glob("*.parquet")) for r in pq.read_table(p).column("run_id").to_pylist()]
+    assert sorted(ids) == [IDS[0], IDS[1]]
+    assert f"note: repaired {store.out / 'runs'}: removed 1 duplicate rows" in again.notes
+
+
+def test_orphan_step_rows_of_every_part_are_counted(make):
+    """Two steps parts of six rows each and no runs part left: all twelve rows go, and the note
+    counts them all."""
+    store = make("parquet")
+    for r in IDS[:2]:
+        store.append([outcome(store, r)])
+        store.flush()
+    for p in (store.out / "runs").glob("*.parquet"):
+        p.unlink()
+    assert len(list((store.out / "steps").glob("*.parquet"))) == 2
+    again = Store(store.out, store.plan, "parquet")
+    assert again.open(False, "test") == set()
+    assert again.notes == [f"note: repaired {store.out / 'steps'}: removed 12 orphan step rows"]
+    left = [pq.read_table(p).num_rows for p in (store.out / "steps").glob("*.parquet")]
+    assert sum(left) == 0
