@@ -93,10 +93,19 @@ def test_load_runs_reads_only_the_asked_columns_and_run_ids_as_text(make, fmt):
     assert list(got.columns) == ["run_id", "total_error"]
     assert sorted(got["run_id"]) == sorted(IDS) and got["total_error"].tolist() == [1.5] * 3
     everything = load_runs(store.out, fmt)
-    assert list(everything.columns) == store.columns
-    assert sorted(everything["run_id"]) == sorted(IDS)      # "0123456789012345", not the number 123456789012345
+    assert list(everything.columns) == store.columns and sorted(everything["run_id"]) == sorted(IDS)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_run_ids_of_digits_only_stay_text_with_their_leading_zeros(make, fmt):
+    store = make(fmt)
+    digits = ["0000000000000007", "0123456789012345"]
+    store.append([outcome(store, r) for r in digits])
+    store.flush()
     if fmt == "csv":                                         # what pandas makes of the file left to itself
-        assert pd.read_csv(store.out / "runs.csv")["run_id"].dtype != object
+        assert sorted(pd.read_csv(store.out / "runs.csv")["run_id"]) == [7, 123456789012345]
+    assert sorted(load_runs(store.out, fmt)["run_id"]) == digits
+    assert sorted(load_runs(store.out, fmt, ["run_id"])["run_id"]) == digits
 
 
 def test_a_damaged_parquet_part_names_pyarrows_own_error(make):
@@ -169,3 +178,22 @@ def test_orphan_step_rows_of_every_part_are_counted(make):
     assert again.notes == [f"note: repaired {store.out / 'steps'}: removed 12 orphan step rows"]
     left = [pq.read_table(p).num_rows for p in (store.out / "steps").glob("*.parquet")]
     assert sum(left) == 0
+
+
+def failed(store: Store, run_id: str) -> dict:
+    o = outcome(store, run_id)
+    o["row"].update({"status": "failed", "error": "ValueError: made up"})
+    return {"row": o["row"], "steps": None}
+
+
+def test_a_failed_parquet_run_stays_done_unless_retried_and_the_note_counts_the_failed_ones(make):
+    store = make("parquet")
+    store.append([outcome(store, IDS[0]), outcome(store, IDS[1]), failed(store, IDS[2])])
+    store.flush()
+    keep = Store(store.out, store.plan, "parquet")
+    assert keep.open(False, "test") == set(IDS) and keep.notes == []      # failed runs are finished runs
+    assert len(load_runs(store.out, "parquet")) == 3
+    retry = Store(store.out, store.plan, "parquet")
+    assert retry.open(False, "test", retry_failed=True) == {IDS[0], IDS[1]}
+    assert retry.notes == [f"note: repaired {store.out / 'runs'}: removed 1 failed runs (--retry-failed)"]
+    assert sorted(load_runs(store.out, "parquet")["run_id"]) == IDS[:2]
