@@ -197,3 +197,31 @@ def test_a_failed_parquet_run_stays_done_unless_retried_and_the_note_counts_the_
     assert retry.open(False, "test", retry_failed=True) == {IDS[0], IDS[1]}
     assert retry.notes == [f"note: repaired {store.out / 'runs'}: removed 1 failed runs (--retry-failed)"]
     assert sorted(load_runs(store.out, "parquet")["run_id"]) == IDS[:2]
+
+
+def test_a_sweep_recording_every_second_step_keeps_its_complete_blocks(make, tmp_path):
+    """steps = "every 2": a run of six samples (k = 0 … 5) records k = 0, 2, 4; that block is complete."""
+    first = make("csv")
+    store = Store(tmp_path / "every2", first.plan, "csv", every=2)
+    store.guard(False)
+    store.open(False, "test")
+    block = outcome(store, IDS[0])
+    block["steps"] = {c: v[::2] for c, v in block["steps"].items()}
+    assert block["steps"]["step"].tolist() == [0, 2, 4]
+    store.append([block])
+    again = Store(store.out, store.plan, "csv", every=2)
+    assert again.open(False, "test") == {IDS[0]} and again.notes == []
+
+
+def test_a_steps_file_cut_inside_its_header_runs_every_run_again(make):
+    """An append interrupted inside the header line leaves no complete line: cutting it leaves an
+    empty file, whose ok runs have no steps (both run again) and which gets its header back."""
+    store = make("csv")
+    store.append([outcome(store, IDS[0]), outcome(store, IDS[1])])
+    steps = store.out / "steps.csv"
+    steps.write_bytes(b"run_id,contr")
+    again = Store(store.out, store.plan, "csv")
+    assert again.open(False, "test") == set()
+    assert steps.read_text(encoding="utf-8") == ",".join(STEP_COLUMNS) + "\n"
+    assert again.notes[-1] == (f"note: repaired {steps}: removed 1 partial last line, "
+                               "2 incomplete step blocks (those runs run again)")
