@@ -58,3 +58,15 @@ def test_inputs_of_different_shapes_broadcast_together():
     assert acts["up"].shape == (2, 3)
     assert acts["up"].tolist() == np.minimum(x, z).tolist()             # AND = min of x and z
     assert acts["rule_1"].tolist() == np.broadcast_to(1.0 - x, (2, 3)).tolist()
+
+
+def test_an_output_no_rule_names_is_nan_at_every_point_in_the_inputs_shape():
+    """Before the fix, array inputs crashed here ("cannot reshape array of size 1 into shape
+    (1, 2)"): that output's system reads no input, and inference gives it one NaN."""
+    text = TINY + '[outputs.w]\nuniverse = [0.0, 1.0]\nterms.on = { shape = "trimf", params = [0.0, 1.0, 1.0] }\n'
+    engine = ExactEngine(loads(text))
+    crisp, acts = engine.explain({"x": np.array([[0.5, 1.0]])})["w"]
+    assert crisp.shape == (1, 2) and np.isnan(crisp).all() and acts == {}
+    value, acts = engine.explain({"x": 0.5})["w"]
+    assert type(value) is float and np.isnan(value) and acts == {}
+    assert engine.evaluate({"x": np.array([[0.5, 1.0]])})["y"].tolist() == [[5.0, pytest.approx(centroid(1.0))]]
