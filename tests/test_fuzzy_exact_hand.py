@@ -70,3 +70,15 @@ def test_an_output_no_rule_names_is_nan_at_every_point_in_the_inputs_shape():
     value, acts = engine.explain({"x": 0.5})["w"]
     assert type(value) is float and np.isnan(value) and acts == {}
     assert engine.evaluate({"x": np.array([[0.5, 1.0]])})["y"].tolist() == [[5.0, pytest.approx(centroid(1.0))]]
+
+
+def test_one_point_and_no_points_keep_their_shapes():
+    text = TINY + '[outputs.w]\nuniverse = [0.0, 1.0]\nterms.on = { shape = "trimf", params = [0.0, 1.0, 1.0] }\n'
+    rb = loads(text)
+    engine = ExactEngine(rb)
+    assert engine.rulebase is rb and [s.output for s in engine.systems] == ["y", "w"]
+    one = engine.explain({"x": np.array([0.5])})
+    assert one["y"][0].tolist() == [5.0] and one["y"][1] == {"rule_1": [0.5], "up": [0.5]}
+    assert one["w"][0].shape == (1,) and np.isnan(one["w"][0]).all()
+    none = engine.evaluate({"x": np.array([])})
+    assert none["y"].shape == (0,) and none["w"].shape == (0,)

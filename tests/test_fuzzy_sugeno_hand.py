@@ -35,6 +35,8 @@ def test_consequents_are_the_linear_formulas_at_every_point():
                           [-2.0, 0.5, -3.0]]                         # 0.5a − b + 0.25c − 2
     assert z.shape == (3, 3)
     assert consequents(dataclasses.replace(s, out_mf=s.out_mf[:, -1:]), []).tolist() == [[4.0], [1.0], [-2.0]]
+    one = dataclasses.replace(s, out_mf=s.out_mf[:, [0, 3]])          # one input a: z = p·a + c
+    assert consequents(one, XS[:1]).tolist() == [[4.0, 4.0, 4.0], [1.0, 1.0, 1.0], [-2.0, -1.0, 0.0]]
 
 
 @pytest.mark.parametrize("method", ["wtaver", "wtsum"])

@@ -27,10 +27,10 @@ def explain_exact(systems: Sequence[System], values: Mapping[str, Any]) -> dict[
     scalar = _scalar(values, names)
     shape = np.broadcast_shapes(*(np.shape(values[n]) for n in names)) if names else ()
     out: dict[str, tuple[Any, dict[str, Any]]] = {}
-    points = max(1, int(np.prod(shape)))
+    points = int(np.prod(shape))
     for s in systems:
         xs = [np.broadcast_to(np.asarray(values[n], dtype=float), shape).ravel() for n in s.inputs]
-        y, acts = values_and_activations(s, xs or [np.zeros(points)])
+        y, acts = values_and_activations(s, xs or [np.zeros(max(1, points))])
         y = np.broadcast_to(y, (points,))   # an output no rule names reads no input: one NaN for all points
         if scalar:
             out[s.output] = (float(y[0]), {r.label: float(a[0]) for r, a in zip(s.rules, acts)})
