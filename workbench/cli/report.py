@@ -64,6 +64,9 @@ def _live(spec: Path, out: Path | None, serve: bool, port: int) -> None:
         elif page.kind == "preview":
             click.echo(f"preview: {page.seconds:.2f} s after the change ({page.cpu_s:.2f} s CPU; {len(page.pending)} part(s) "
                        "still computing)", err=True)
+        if page.stages:
+            click.echo("  stages: " + ", ".join(f"{n} {w:.2f} s ({c:.2f} CPU)" for n, w, c in page.stages
+                                                if w >= 0.005 or c >= 0.005), err=True)
 
     live = LiveReport(spec, out, preview=serve, progress=lambda m: click.echo(m, err=True), publish=told)
     try:

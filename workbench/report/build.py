@@ -15,6 +15,7 @@ from typing import Any, Callable
 from workbench.files import check_writable_dir, sha256_file, write_text_atomic
 from workbench.manifest import library_versions, platform_info
 from workbench.report.spec import LoadedSpec, load_spec
+from workbench.report.stages import stage
 from workbench.report.widgets import plain
 
 
@@ -117,8 +118,9 @@ class Draft:
     def page(self, src: Callable[[str], str | None] | None = None) -> str:
         from workbench.report import document
 
-        return document.html_report(self.md, self.folder, self.spec.spec.report.title, self.widgets, head=self.head,
-                                    banner=self.banner, src=src)
+        with stage("page: Markdown to HTML, figures and widgets"):
+            return document.html_report(self.md, self.folder, self.spec.spec.report.title, self.widgets, head=self.head,
+                                        banner=self.banner, src=src)
 
     def finish(self, progress: Callable[[str], None] | None = None, renderer: Any = None) -> list[str]:
         """Draw the queued figures (or take those ``renderer`` drew, see
@@ -152,7 +154,8 @@ def draft_report(folder: Path, spec: LoadedSpec, planned: list[Any], runs_df: An
     if progress:
         progress("tables and figures")
     widgets: list[Any] = []
-    sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
+    with stage("tables and text"):
+        sections = document.sections(folder, spec, planned, runs_df, steps_df, art, progress, widgets)
     draft = Draft(folder, spec, planned, document.markdown_report(spec, planned, sections), widgets, art, banner, head,
                   (runs_df, steps_df) if data and mode != "skip" else None)   # a preview's runs need no files
     if mode != "lazy":

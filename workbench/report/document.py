@@ -15,6 +15,7 @@ from workbench.report import extras
 from workbench.report.artifacts import Artifacts
 from workbench.report.player import player
 from workbench.report.spec import LoadedSpec
+from workbench.report.stages import stage
 from workbench.report.page import anchor, html_report  # noqa: F401  (html_report: the page of every report)
 from workbench.report.widgets import Widget
 
@@ -97,6 +98,36 @@ def _grid_text(v: Any) -> str:
             "relative to the reference heading")
 
 
+def _studies(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any], pair: list[str], names: Any,
+             scenarios: list[str], paper_scn: str, by_name: dict[str, Any], progress: Any, stems: Any,
+             studies: dict[str, Any]) -> list[str]:
+    """The start-pose study of the compared ``pair`` per scenario (tables written, figures queued):
+    each scenario's table is put in ``studies``; returns the figure lines of the section."""
+    import pandas as pd
+
+    from workbench.report import verdict as V
+
+    ver = spec.spec.verdict
+    study_lines: list[str] = []
+    for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
+        stem = stems("start_poses", name)
+        csv = f"tables/{stem}.csv"
+        parts = [_study_part(art, folder, spec, planned, r, name, ver, progress, stems)
+                 for lab in pair for r in planned if r.scenario.name == name and r.label == lab]
+
+        def joined(stem: str = stem, parts: list[tuple[str, str]] = parts) -> list[str]:
+            return [V.write(folder, stem, pd.concat([pd.read_csv(folder / f) for _, f in parts], ignore_index=True))]
+
+        key = art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump())
+        art.make(stem, key, joined)
+        studies[name] = pd.read_csv(folder / csv)
+        figure = (studies[name], names, name, ver.approach_s, spec.spec.paper.table4 if name == paper_scn else {},
+                  V.own_start(by_name[name]))
+        files = art.make(f"{stem}_figure", key, partial(_drawn, V.figure, figure, folder, stem), F.saved(stem))
+        study_lines += _pngs(files, f"verdict over start poses on {name}")
+    return study_lines
+
+
 def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts,
              progress: Any = None, widgets: list[Widget] | None = None) -> list[Section]:
     """Write tables and figures into ``folder`` (reusing unchanged figures through ``art``) and
@@ -124,28 +155,9 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
     studies: dict[str, Any] = {}
     study_lines: list[str] = []
     if "start_poses" in rep.figures and len(pair) == 2:
-        from workbench.report.runs import build
-
-        for name in [s for s in (ver.scenarios or scenarios) if s in by_name]:
-            stem = stems("start_poses", name)
-            csv = f"tables/{stem}.csv"
-            parts = [_study_part(art, folder, spec, planned, r, name, ver, progress, stems)
-                     for lab in pair for r in planned if r.scenario.name == name and r.label == lab]
-
-            def joined(stem: str = stem, parts: list[tuple[str, str]] = parts) -> list[str]:
-                import pandas as pd
-
-                return [V.write(folder, stem, pd.concat([pd.read_csv(folder / f) for _, f in parts], ignore_index=True))]
-
-            key = art.key("start_poses", [k for k, _ in parts], pair, names, ver.model_dump())
-            art.make(stem, key, joined)
-            import pandas as pd
-
-            studies[name] = pd.read_csv(folder / csv)
-            figure = (studies[name], names, name, ver.approach_s, spec.spec.paper.table4 if name == paper_scn else {},
-                      V.own_start(by_name[name]))
-            files = art.make(f"{stem}_figure", key, partial(_drawn, V.figure, figure, folder, stem), F.saved(stem))
-            study_lines += _pngs(files, f"verdict over start poses on {name}")
+        with stage("start-pose study"):
+            study_lines = _studies(art, folder, spec, planned, pair, names, scenarios, paper_scn, by_name, progress,
+                                   stems, studies)
 
     bullets = N.summary(ctx, spec.spec.paper, pair, [paper_scn] + [s for s in scenarios if s != paper_scn])
     bullets += N.split_sentences(ctx, split, pair, ver.approach_s, [paper_scn] + [s for s in scenarios if s != paper_scn])
@@ -204,7 +216,8 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                  f"start pose {tuple(sc.initial.pose)}; S_max = {sc.robot.s_max:g} m/s, Ω_max = {sc.robot.omega_max:g} rad/s, "
                  f"β_max = {sc.robot.max_wheel_acceleration:g} m/s²."]
         if len(part):
-            w = player(f"player-{len(widgets)}", name, part, names, sc.robot, cusp_times(by_name[name]))
+            with stage("players"):
+                w = player(f"player-{len(widgets)}", name, part, names, sc.robot, cusp_times(by_name[name]))
             widgets.append(w)
             lines.append(w.marker)
         if "errors" in rep.figures:
@@ -235,9 +248,11 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
                 lines += _pngs(files, f"commands of {shown} on {name}")
         out.append((f"Scenario `{name}`", "\n\n".join(lines)))
 
-    out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems, widgets))
+    with stage("rule viewers and fuzzy figures"):
+        out.extend(extras.fuzzy_sections(spec, planned, folder, rep.figures, art, stems, widgets))
     if "stability" in rep.figures:
-        out.extend(extras.stability_sections(spec, planned, folder, art, steps, names, stems))
+        with stage("stability analysis"):
+            out.extend(extras.stability_sections(spec, planned, folder, art, steps, names, stems))
 
     notes = {n: by_name[n].scenario.notes for n in scenarios}
     out.append(("Paper versus workbench", paper_versus_workbench(ctx, spec.spec.paper, paper_scn, rep.metrics, notes,

@@ -62,6 +62,7 @@ class Published:
     problems: list[str] = field(default_factory=list)
     cpu_s: float = 0.0              # CPU time of this process and its reaped children (figure workers) meanwhile
     figures: Callable[[str, str], bytes | None] | None = None   # (artifact key, file) → bytes, for a lazy page
+    stages: list[tuple[str, float, float]] = field(default_factory=list)   # (stage, wall s, CPU s) until this page
     on_disk: float | None = None    # a served report: seconds from the start of the rebuild to its files on disk
     disk_cpu_s: float | None = None  # CPU seconds (process and figure workers) until then
 
@@ -73,6 +74,7 @@ class LiveReport:
                  progress: Callable[[str], None] | None = None,
                  publish: Callable[[Published], None] | None = None):
         from workbench.report.keys import report_code, run_code
+        from workbench.report.stages import Stages
 
         self.spec_path = Path(spec_path)
         self.out_arg = Path(out) if out is not None else None
@@ -90,6 +92,7 @@ class LiveReport:
         self._scratch: list[Path] = []         # the previews' folders (removed once their figures are kept)
         self._stop = False
         self._cpu0 = _cpu()
+        self.stages = Stages()
         self._code = (run_code(), report_code())
 
     # -- what the process keeps ----------------------------------------------------------------
@@ -128,30 +131,38 @@ class LiveReport:
         from workbench.errors import InputError, SimulationError
         from workbench.report.keys import report_code, run_code
 
+        from workbench.report.stages import Stages
+
         t0 = time.perf_counter()
         self._cpu0 = _cpu()
-        if (run_code(), report_code()) != self._code:
-            return self._error(t0, ["the workbench's own code changed since this process started; restart "
-                                    "`workbench report --serve` (or --watch) to build with it"])
-        try:
-            return self._build(t0)
-        except InputError as exc:
-            return self._error(t0, [str(p) for p in exc.problems])
-        except SimulationError as exc:
-            return self._error(t0, [f"run failed: {exc}"])
+        self.stages = Stages()
+        with self.stages.current():
+            if (run_code(), report_code()) != self._code:
+                return self._error(t0, ["the workbench's own code changed since this process started; restart "
+                                        "`workbench report --serve` (or --watch) to build with it"])
+            try:
+                return self._build(t0)
+            except InputError as exc:
+                return self._error(t0, [str(p) for p in exc.problems])
+            except SimulationError as exc:
+                return self._error(t0, [f"run failed: {exc}"])
 
     def _build(self, t0: float) -> Published:
         from workbench.outputs import checked_out
         from workbench.report import runs as R
         from workbench.report.spec import load_spec
 
-        spec = load_spec(self.spec_path)
-        out = checked_out("report", spec.name, self.out_arg)
-        self.settle()
-        if self.out != out:
-            self.out = out
-            self._seed(out)
-        p = R.plan(spec, out, known=self.cache, defer=self._slow if self.preview else None)
+        from workbench.report.stages import stage
+
+        with stage("spec loaded, runs keyed"):
+            spec = load_spec(self.spec_path)
+            out = checked_out("report", spec.name, self.out_arg)
+            with stage("earlier background work stopped"):
+                self.settle()
+            if self.out != out:
+                self.out = out
+                self._seed(out)
+            p = R.plan(spec, out, known=self.cache, defer=self._slow if self.preview else None)
         fresh = [r for r in p.runs if r.key not in self.cache]
         if self.preview and fresh:
             self._preview(t0, spec, p, out)
@@ -310,6 +321,7 @@ class LiveReport:
 
     def _publish(self, page: Published) -> Published:
         page.cpu_s = _cpu() - self._cpu0
+        page.stages = self.stages.items()
         self.version = page.version
         self.last = page
         if self.publish is not None:

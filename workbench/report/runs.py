@@ -128,10 +128,13 @@ def plan(spec: "LoadedSpec", out: Path, known: "Mapping[str, Any] | None" = None
 def build(r: PlannedRun, spec: "LoadedSpec | None" = None) -> Controller:
     """The controller of a planned run (built once, on first use)."""
     if r.controller is None:
+        from workbench.report.stages import stage
+
         sc = r.scenario.scenario
         where = f"{spec.path}: controllers '{r.label}'" if spec is not None else f"controller '{r.label}'"
         make = factory(r.spec.type, where)
-        r.controller = make(ControllerContext.for_scenario(sc, r.scenario.reference(), r.options, source=where))
+        with stage("controllers built (lookup tables)"):
+            r.controller = make(ControllerContext.for_scenario(sc, r.scenario.reference(), r.options, source=where))
     return r.controller
 
 
@@ -156,6 +159,7 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None,
     steps, which every computed run is added to) and simulate the rest, except the runs ``skip``
     says to leave out (they are left out of the result); returns (runs, steps)."""
     from workbench.report.keys import run_code
+    from workbench.report.stages import stage
     from workbench.results import runs_frame, steps_frame
 
     run_frames, step_frames = [], []
@@ -181,7 +185,9 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None,
             continue
         if progress:
             progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
-        res = simulate(r.scenario, build(r), r.scenario.reference())
+        ctl = build(r)
+        with stage("runs simulated"):
+            res = simulate(r.scenario, ctl, r.scenario.reference())
         res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type,
                                                                  "version_workbench_code": run_code()})
         r.result = res

@@ -128,7 +128,8 @@ class LiveServer:
         if p is None:
             return {"version": 0, "kind": "building", "pending": [], "seconds": None}
         return {"version": p.version, "kind": p.kind, "pending": p.pending, "seconds": p.seconds, "cpu_s": p.cpu_s,
-                "problems": p.problems, "on_disk_s": p.on_disk, "on_disk_cpu_s": p.disk_cpu_s}
+                "problems": p.problems, "on_disk_s": p.on_disk, "on_disk_cpu_s": p.disk_cpu_s,
+                "stages": [[name, wall, cpu] for name, wall, cpu in p.stages]}
 
     def html(self) -> str:
         """The current page with the live script added."""
