@@ -128,6 +128,27 @@ def _studies(art: Artifacts, folder: Path, spec: LoadedSpec, planned: list[Any],
     return study_lines
 
 
+def precompute(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts,
+               progress: Any = None) -> None:
+    """Make the start-pose study and the stability tables of the runs ``planned`` into ``folder``
+    through ``art`` (its store keeps them by artifact key; the figures are not drawn): the part of
+    :func:`sections` a warm process can do while other runs compute elsewhere."""
+    from workbench.report.labels import display_names
+
+    rep = spec.spec.report
+    stems = FileNames()
+    (folder / "tables").mkdir(parents=True, exist_ok=True)
+    scenarios = list(dict.fromkeys(r.scenario.name for r in planned))
+    names, pair = display_names(planned), _pair(spec, planned)
+    if "start_poses" in rep.figures and len(pair) == 2 and scenarios:
+        with stage("start-pose study"):
+            _studies(art, folder, spec, planned, pair, names, scenarios, spec.spec.paper.scenario or scenarios[0],
+                     {r.scenario.name: r.scenario for r in planned}, progress, stems, {})
+    if "stability" in rep.figures:
+        with stage("stability analysis"):
+            extras.stability_sections(spec, planned, folder, art, steps, names, stems)
+
+
 def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, steps: Any, art: Artifacts,
              progress: Any = None, widgets: list[Widget] | None = None) -> list[Section]:
     """Write tables and figures into ``folder`` (reusing unchanged figures through ``art``) and

@@ -162,21 +162,24 @@ class LiveReport:
             if self.out != out:
                 self.out = out
                 self._seed(out)
-            p = R.plan(spec, out, known=self.cache, defer=self._slow if self.preview else None)
+            p = R.plan(spec, out, known=self.cache, defer=lambda r: True)    # keyed; controllers built below
         fresh = [r for r in p.runs if r.key not in self.cache]
-        if self.preview and fresh:
-            self._preview(t0, spec, p, out)
-        from workbench.errors import InputError
+        from workbench.report import background_runs
 
-        problems = []
-        for r in p.runs:
-            if r.key not in self.cache:
-                try:
-                    R.build(r, spec)      # the slow runs' controllers, built after the preview
-                except InputError as exc:
-                    problems.extend(exc.problems)
-        if problems:
-            raise InputError(list(dict.fromkeys(problems)))
+        away = background_runs.start([r for r in fresh if self._slow(r)], spec)   # on other cores from now on
+        try:
+            elsewhere = {r.key for r in away.runs} if away is not None else set()
+            self._build_controllers([r for r in fresh if r.key not in elsewhere], spec)
+            if self.preview and fresh:
+                self._preview(t0, spec, p, out)
+            if away is not None:
+                self._precompute(spec, p, out, elsewhere)
+                with stage("waiting for the runs on workers"):
+                    failed = away.collect(self.cache)
+                self._build_controllers(failed, spec)
+        finally:
+            if away is not None:
+                away.close()
         runs_df, steps_df = R.execute(p, self.progress, self.cache)
         self._costs(p)
         for r in self._drawing:   # the preview's figures drawn so far (the report shows most of them too); its
@@ -204,6 +207,35 @@ class LiveReport:
                                            daemon=True, name="workbench-report-on-disk")
         self._finishing.start()
         return page
+
+    @staticmethod
+    def _build_controllers(runs: list[Any], spec: Any) -> None:
+        """Build the controllers of ``runs``; every input problem of all of them raised at once."""
+        from workbench.errors import InputError
+        from workbench.report import runs as R
+
+        problems = []
+        for r in runs:
+            try:
+                R.build(r, spec)
+            except InputError as exc:
+                problems.extend(exc.problems)
+        if problems:
+            raise InputError(list(dict.fromkeys(problems)))
+
+    def _precompute(self, spec: Any, p: Any, out: Path, away: set[str]) -> None:
+        """While the runs keyed ``away`` compute on workers: the other runs, then the start-pose study and
+        the stability tables of those runs, kept in the store by artifact key for the complete
+        report (which takes them from there where its keys are the same and makes the others)."""
+        from workbench.report import runs as R
+        from workbench.report.artifacts import Artifacts, staging
+        from workbench.report.document import precompute
+
+        runs_df, steps_df = R.execute(p, self.progress, self.cache, skip=lambda r: r.key in away)
+        tmp = staging(out)
+        self._scratch.append(tmp)
+        precompute(tmp, spec, [r for r in p.runs if r.key in self.cache], runs_df, steps_df,
+                   Artifacts(tmp, None, "skip", self.store), self.progress)
 
     def _costs(self, p: Any) -> None:
         for r in p.runs:

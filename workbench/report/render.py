@@ -32,8 +32,25 @@ _JOBS: list[Callable[[], list[str]]] = []
 _FORK = threading.Lock()
 
 
-def _run_job(index: int) -> list[str]:
+def run_job(index: int) -> Any:
+    """Run job ``index`` of the pool's :func:`forked_pool` (in the forked process)."""
     return _JOBS[index]()
+
+
+def forked_pool(jobs: list[Callable[[], Any]], processes: int) -> Any:
+    """A ``multiprocessing`` pool of ``processes`` forked copies of this process that know
+    ``jobs``: ``pool.apply_async(run_job, (i,))`` runs ``jobs[i]()`` on one of them (the jobs
+    may be any closures: they are inherited by the fork, not pickled; their results are)."""
+    import multiprocessing
+
+    global _JOBS
+    with _FORK:
+        _JOBS = list(jobs)
+        try:
+            return multiprocessing.get_context("fork").Pool(processes)
+        finally:
+            _JOBS = []
+
 
 
 def workers() -> int:
@@ -111,20 +128,12 @@ class Renderer:
                 self._finished(i, made)
 
     def _run_pool(self) -> None:
-        import multiprocessing
-
-        global _JOBS
-        with _FORK:
-            _JOBS = [draw for _, _, draw, _ in self.jobs]
-            try:
-                pool = multiprocessing.get_context("fork").Pool(self.processes)
-            finally:
-                _JOBS = []
+        pool = forked_pool([draw for _, _, draw, _ in self.jobs], self.processes)
         with self._cond:
             self._pool = pool
         try:
             while (i := self._take()) is not None:
-                pool.apply_async(_run_job, (i,), callback=partial(self._done, i), error_callback=partial(self._failed, i))
+                pool.apply_async(run_job, (i,), callback=partial(self._done, i), error_callback=partial(self._failed, i))
             with self._cond:
                 while not self._cancelled and "drawing" in self.state:
                     self._cond.wait()

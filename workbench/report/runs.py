@@ -158,10 +158,6 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None,
     """Copy reused runs from the previous report (or from ``cache``: run key → its rows of runs and
     steps, which every computed run is added to) and simulate the rest, except the runs ``skip``
     says to leave out (they are left out of the result); returns (runs, steps)."""
-    from workbench.report.keys import run_code
-    from workbench.report.stages import stage
-    from workbench.results import runs_frame, steps_frame
-
     run_frames, step_frames = [], []
     ids = {}
     if p.old_runs is not None:
@@ -185,20 +181,31 @@ def execute(p: Plan, progress: Callable[[str], None] | None = None,
             continue
         if progress:
             progress(f"[{i}/{len(p.runs)}] running  {r.label} on {r.scenario.name}")
-        ctl = build(r)
-        with stage("runs simulated"):
-            res = simulate(r.scenario, ctl, r.scenario.reference())
-        res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type,
-                                                                 "version_workbench_code": run_code()})
-        r.result = res
-        run_frames.append(runs_frame([res]))
-        step_frames.append(steps_frame([res]))
+        frames = simulate_run(r)
+        run_frames.append(frames[0])
+        step_frames.append(frames[1])
         if cache is not None:
-            cache[r.key] = (run_frames[-1], step_frames[-1])
+            cache[r.key] = frames
     runs_df = _concat(run_frames)
     steps_df = _concat(step_frames)
     runs_df["reused"] = [r.reused for r in done]
     return runs_df, steps_df
+
+
+def simulate_run(r: PlannedRun, spec: "LoadedSpec | None" = None) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """Simulate one planned run (its controller built first if it is not): its rows of
+    ``runs.csv`` and ``steps.csv``, with its key and the code fingerprint in its metadata."""
+    from workbench.report.keys import run_code
+    from workbench.report.stages import stage
+    from workbench.results import runs_frame, steps_frame
+
+    ctl = build(r, spec)
+    with stage("runs simulated"):
+        res = simulate(r.scenario, ctl, r.scenario.reference())
+    res = dataclasses.replace(res, controller=r.label, meta={**res.meta, "cache_key": r.key, "controller_type": r.spec.type,
+                                                             "version_workbench_code": run_code()})
+    r.result = res
+    return runs_frame([res]), steps_frame([res])
 
 
 def _concat(frames: list["pd.DataFrame"]) -> "pd.DataFrame":
