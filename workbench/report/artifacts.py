@@ -113,15 +113,19 @@ class Artifacts:
         self.reused: list[str] = []
         self.pending: list[tuple[str, str, Callable[[], list[str]], list[str]]] = []
         self.store = store
+        self._code: str | None = None
 
-    @staticmethod
-    def key(*parts: Any, code: str | None = None) -> str:
+    def key(self, *parts: Any, code: str | None = None) -> str:
         """Key of an artifact from what determines it, the workbench version and the fingerprint
-        of the code that makes it (default: the report layer's, :func:`keys.report_code`)."""
-        from workbench.report.keys import report_code
+        of the code that makes it (default: the report layer's, :func:`keys.report_code`, taken
+        once per report being written)."""
+        if code is None:
+            if self._code is None:
+                from workbench.report.keys import report_code
 
-        return sha256_text(json.dumps([__version__, code or report_code(), *parts], sort_keys=True,
-                                      default=str))[:20]
+                self._code = report_code()
+            code = self._code
+        return sha256_text(json.dumps([__version__, code, *parts], sort_keys=True, default=str))[:20]
 
     def _copy(self, old: dict[str, Any]) -> bool:
         """Copy the previous report's files of one artifact if every one of them is verified."""

@@ -30,10 +30,12 @@ if TYPE_CHECKING:
 Frames = tuple["pd.DataFrame", "pd.DataFrame"]
 
 
-def _simulated(r: "PlannedRun", spec: "LoadedSpec") -> Frames:
+def _simulated(r: "PlannedRun", spec: "LoadedSpec") -> tuple[Frames, int]:
+    import os
+
     from workbench.report.runs import simulate_run
 
-    return simulate_run(r, spec)
+    return simulate_run(r, spec), os.getpid()
 
 
 def processes(runs: int) -> int:
@@ -53,6 +55,7 @@ class BackgroundRuns:
         self.runs = list(runs)
         self.pool = forked_pool([partial(_simulated, r, spec) for r in self.runs], processes(len(self.runs)))
         self.results = [self.pool.apply_async(run_job, (i,)) for i in range(len(self.runs))]
+        self.where: dict[str, int] = {}          # run key → the process id that simulated it
 
     @staticmethod
     def usable() -> bool:
@@ -66,7 +69,7 @@ class BackgroundRuns:
         try:
             for r, result in zip(self.runs, self.results):
                 try:
-                    cache[r.key] = result.get()
+                    cache[r.key], self.where[r.key] = result.get()
                 except Exception:  # noqa: BLE001  repeated in the warm process, which raises its own error
                     failed.append(r)
         finally:

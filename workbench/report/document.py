@@ -230,7 +230,8 @@ def sections(folder: Path, spec: LoadedSpec, planned: list[Any], runs: Any, step
         sc = by_name[name].scenario
         mine = [r for r in planned if r.scenario.name == name]
         part = steps[steps["scenario"].astype(str) == name]
-        runs_of = {r.label: part[part["controller"].astype(str) == r.label] for r in mine}
+        of = part["controller"].astype(str)
+        runs_of = {r.label: part[(of == r.label).to_numpy()] for r in mine}
         all_keys = [r.key for r in mine] + [r.label for r in mine]
         lines = [f"{sc.description or name}. Trajectory: {sc.trajectory.describe()} "
                  f"(direction `{sc.trajectory.direction}`); Ts = {sc.simulation.ts:g} s, {sc.simulation.duration:g} s; "

@@ -93,6 +93,7 @@ class LiveReport:
         self._stop = False
         self._cpu0 = _cpu()
         self.stages = Stages()
+        self.elsewhere: dict[str, int] = {}     # run key → worker process id, of the last rebuild's runs on workers
         self._code = (run_code(), report_code())
 
     # -- what the process keeps ----------------------------------------------------------------
@@ -166,16 +167,18 @@ class LiveReport:
         fresh = [r for r in p.runs if r.key not in self.cache]
         from workbench.report import background_runs
 
+        self.elsewhere = {}
         away = background_runs.start([r for r in fresh if self._slow(r)], spec)   # on other cores from now on
         try:
-            elsewhere = {r.key for r in away.runs} if away is not None else set()
-            self._build_controllers([r for r in fresh if r.key not in elsewhere], spec)
+            away_keys = {r.key for r in away.runs} if away is not None else set()
+            self._build_controllers([r for r in fresh if r.key not in away_keys], spec)
             if self.preview and fresh:
                 self._preview(t0, spec, p, out)
             if away is not None:
-                self._precompute(spec, p, out, elsewhere)
+                self._precompute(spec, p, out, away_keys)
                 with stage("waiting for the runs on workers"):
                     failed = away.collect(self.cache)
+                self.elsewhere = dict(away.where)
                 self._build_controllers(failed, spec)
         finally:
             if away is not None:

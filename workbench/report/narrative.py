@@ -34,17 +34,19 @@ def winners(runs: "pd.DataFrame", metrics: list[str], rel_tol: float = 1e-6,
     ``rel_tol`` are all listed, by display name)."""
     names = names or {}
     out: list[dict[str, Any]] = []
-    df = runs.copy()
+    shown = [m for m in metrics if m in LOWER_IS_BETTER and m in runs]
+    df = runs[["scenario", "controller", *dict.fromkeys(shown)]].copy()     # only what is compared: a cheap copy
     df["scenario"], df["controller"] = df["scenario"].astype(str), df["controller"].astype(str)
     for scenario, group in df.groupby("scenario", sort=False):
         for m in metrics:
-            if m not in LOWER_IS_BETTER or m not in group:
+            if m not in shown:
                 continue
-            g = group.dropna(subset=[m])
-            if g.empty:
+            values = group[m]
+            ok = values.notna().to_numpy()
+            if not ok.any():
                 continue
-            best = float(g[m].min())
-            tied = g[g[m] <= best + rel_tol * max(abs(best), 1e-12)]["controller"].tolist()
+            best = float(values[ok].min())
+            tied = group["controller"][ok & (values <= best + rel_tol * max(abs(best), 1e-12)).to_numpy()].tolist()
             out.append({"scenario": scenario, "metric": m, "winner": " = ".join(names.get(t, t) for t in tied), "value": best})
     return out
 

@@ -79,14 +79,36 @@ def player_data(steps: "pd.DataFrame", names: Mapping[str, str], robot: Any, cus
                "robot": {"axle_length": robot.axle_length, "wheel_radius": robot.wheel_radius,
                          "s_max": robot.s_max, "omega_max": robot.omega_max}}
     raw["reference"] = '{"x":' + numbers(x_ref[:samples]) + ',"y":' + numbers(y_ref[:samples]) + "}"
-    body = []
-    for run in runs:
-        g = by[run["label"]]
-        fields = [f"{_json(k)}:{_json(v)}" for k, v in run.items()]
-        fields += [f'"{col}":{numbers(g[col].to_numpy(dtype=float)[:samples][idx])}' for col in COLUMNS]
-        body.append("{" + ",".join(fields) + "}")
+    body = [_run_text(run, by[run["label"]], samples, idx) for run in runs]
     raw["runs"] = "[" + ",".join(body) + "]"
     return payload, raw
+
+
+#: The JSON text of runs embedded before, by the SHA-256 of what it is written from (a warm
+#: process writes the same unchanged runs into page after page; formatting them is most of the
+#: player's time). At most 256 kept.
+_TEXT: dict[str, str] = {}
+
+
+def _run_text(run: dict[str, Any], g: "pd.DataFrame", samples: int, idx: list[int]) -> str:
+    """One run's JSON object (its label, name, colour and the :data:`COLUMNS` at the frames ``idx``)."""
+    import hashlib
+
+    import numpy as np
+
+    columns = [np.ascontiguousarray(g[col].to_numpy(dtype=float)[:samples][idx]) for col in COLUMNS]
+    digest = hashlib.sha256(_json(run).encode())
+    for c in columns:
+        digest.update(c.tobytes())
+    key = digest.hexdigest()
+    text = _TEXT.get(key)
+    if text is None:
+        fields = [f"{_json(k)}:{_json(v)}" for k, v in run.items()]
+        fields += [f'"{col}":{numbers(c)}' for col, c in zip(COLUMNS, columns)]
+        if len(_TEXT) >= 256:
+            _TEXT.pop(next(iter(_TEXT)))
+        text = _TEXT[key] = "{" + ",".join(fields) + "}"
+    return text
 
 
 def _json(v: Any) -> str:

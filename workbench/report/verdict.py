@@ -193,8 +193,14 @@ def wins(table: "pd.DataFrame", a: str, b: str, column: str) -> "pd.DataFrame":
     import pandas as pd
 
     keys = ["distance_m", "bearing_deg", "heading_deg"]
-    side = {k: table[table["controller"] == label].set_index(keys)[column] for k, label in (("a", a), ("b", b))}
-    out = pd.DataFrame(side).dropna().reset_index()     # a cheap pivot: pandas' pivot_table costs ~0.1 s a call
+    rows = {k: table[(table["controller"] == label).to_numpy()] for k, label in (("a", a), ("b", b))}
+    poses_a, poses_b = (rows[k][keys].to_numpy() for k in ("a", "b"))
+    if poses_a.shape == poses_b.shape and (poses_a == poses_b).all():   # the same poses in the same order (a study)
+        out = pd.DataFrame({**{k: poses_a[:, i] for i, k in enumerate(keys)}, "a": rows["a"][column].to_numpy(),
+                            "b": rows["b"][column].to_numpy()}).dropna().reset_index(drop=True)
+    else:
+        side = {k: rows[k].set_index(keys)[column] for k in ("a", "b")}
+        out = pd.DataFrame(side).dropna().reset_index()     # a cheap pivot: pandas' pivot_table costs ~0.1 s a call
     out["a_lower"] = out["a"] < out["b"]
     return out
 

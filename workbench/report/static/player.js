@@ -58,6 +58,8 @@
       make("span", { text: r.name }, lab);
       box.addEventListener("change", function () { shown[r.label] = box.checked; self.draw(); });
     });
+    make("span", { "class": "wb-key", text: "\u25cf reference point (labelled in the drawing)  \u2013 \u2013 reference path  " +
+      "\u25cb cusp" }, legend);
     var keys = make("p", { "class": "wb-note" }, el);
     keys.textContent = "Keys (click the player first): Space play/pause, \u2190/\u2192 one sample, Shift+\u2190/\u2192 ten, " +
       "Home/End, \u2212/+ slower/faster. Speeds: applied (after Eqs. 9\u201310) thick in the run's colour, commanded " +
@@ -123,7 +125,6 @@
       });
       var r0 = runs[0], rp0 = P(r0.x_ref[k], r0.y_ref[k]);      // the reference point, under the robots
       c.fillStyle = "#000"; c.beginPath(); c.arc(rp0[0], rp0[1], 4, 0, 2 * Math.PI); c.fill();
-      c.fillText("reference", rp0[0] + 6, rp0[1] + 12);
       self.drawn = {};
       runs.forEach(function (r) {
         if (!shown[r.label]) return;
@@ -133,6 +134,7 @@
         robot(c, r.x[k], r.y[k], r.theta[k], r.colour);
         self.drawn[r.label] = { x: r.x[k], y: r.y[k], theta: r.theta[k], x_ref: r.x_ref[k], y_ref: r.y_ref[k], px: bp[0], py: bp[1] };
       });
+      self.refLabel = referenceLabel(c, k, rp0, g);   // drawn last, where no robot or trail is
       drawSpeeds(k);
       scrub.value = String(k);
       clock.textContent = "t = " + D.t[k].toFixed(2) + " s (sample " + D.index[k] + " of " + D.samples + ")";
@@ -145,6 +147,43 @@
       });
       now.innerHTML = rows;
     };
+
+    // The label of the reference point: of 16 places around it (two rings), the one whose box
+    // covers the fewest robots (weighted heavily) and trail or path points, nearest first on a
+    // tie; drawn on a white box with a leader line, after the robots, so nothing hides it.
+    function referenceLabel(c, k, rp, g) {
+      c.font = "11px sans-serif";
+      var text = "reference point", w = c.measureText(text).width + 6, h = 15, best = null;
+      var bodies = [], pts = [], reach = 90;
+      var near = function (p) { return Math.abs(p[0] - rp[0]) < reach + w && Math.abs(p[1] - rp[1]) < reach + h; };
+      runs.forEach(function (r) {
+        if (!shown[r.label]) return;
+        bodies.push(P(r.x[k], r.y[k]));
+        for (var i = 0; i <= k && i < r.x.length; i++) { var q = P(r.x[i], r.y[i]); if (near(q)) pts.push(q); }
+      });
+      for (var j = 0; j < ref.x.length; j++) { var q2 = P(ref.x[j], ref.y[j]); if (near(q2)) pts.push(q2); }
+      var body = D.robot.axle_length * view.s * 0.75 + 4;              // robot half-diagonal with wheels, px
+      for (var ring = 0; ring < 2; ring++) for (var a = 0; a < 8; a++) {
+        var ang = (a + ring * 0.5) * Math.PI / 4, dist = ring ? 62 : 34;
+        var cx = rp[0] + dist * Math.cos(ang), cy = rp[1] - dist * Math.sin(ang);
+        var box = { x: cx - w / 2, y: cy - h / 2, w: w, h: h };
+        if (box.x < 2 || box.y < 2 || box.x + w > g.w - 2 || box.y + h > g.h - 2) continue;
+        var score = ring * 0.5;
+        bodies.forEach(function (b) {
+          var dx = Math.max(box.x - b[0], 0, b[0] - box.x - w), dy = Math.max(box.y - b[1], 0, b[1] - box.y - h);
+          if (dx * dx + dy * dy < body * body) score += 100;
+        });
+        pts.forEach(function (p) { if (p[0] > box.x - 2 && p[0] < box.x + w + 2 && p[1] > box.y - 2 && p[1] < box.y + h + 2) score += 1; });
+        if (best === null || score < best.score) best = { score: score, box: box };
+      }
+      if (best === null) best = { score: 0, box: { x: Math.min(rp[0] + 8, g.w - w - 2), y: Math.max(rp[1] - 24, 2), w: w, h: h } };
+      var b = best.box, ex = Math.max(b.x, Math.min(rp[0], b.x + w)), ey = Math.max(b.y, Math.min(rp[1], b.y + h));
+      c.strokeStyle = "#000"; c.lineWidth = 0.8; c.beginPath(); c.moveTo(rp[0], rp[1]); c.lineTo(ex, ey); c.stroke();
+      c.fillStyle = "rgba(255,255,255,0.92)"; c.fillRect(b.x, b.y, w, h);
+      c.strokeStyle = "#000"; c.strokeRect(b.x, b.y, w, h);
+      c.fillStyle = "#000"; c.fillText(text, b.x + 3, b.y + h - 4);
+      return { x: b.x, y: b.y, w: w, h: h, covered: best.score >= 100 };
+    }
 
     function drawSpeeds(k) {
       var g = sized(speeds), c = g.c, r = runs.filter(function (q) { return q.label === focus.value; })[0] || runs[0];

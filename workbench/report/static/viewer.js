@@ -397,7 +397,8 @@
         surface = { o: out.name, xi: vx.name, yi: one ? null : vy.name, n: n, z: z, lo: zlo, hi: zhi, one: one };
         surfaceKey = key;
       }
-      var S = surface, L = 44, R = one ? 8 : 56, T = 8, B = 30, W = g.w - L - R, H = g.h - T - B;
+      self.surfaceTicks = { x: [], y: [] };
+      var S = surface, L = one ? 44 : 58, R = one ? 8 : 56, T = 8, B = 30, W = g.w - L - R, H = g.h - T - B;
       c.clearRect(0, 0, g.w, g.h); c.fillStyle = "#333";
       var cx = L + W * (clip(xs[xi], vx.lo, vx.hi) - vx.lo) / (vx.hi - vx.lo), here = M.crisp(o, xs);
       if (S.one) {
@@ -422,13 +423,38 @@
         c.strokeStyle = "#d62728"; c.lineWidth = 1.5; c.beginPath(); c.arc(cx, cy, 6, 0, 2 * Math.PI); c.stroke();
         for (var k = 0; k < 50; k++) { c.fillStyle = colour(k / 49); c.fillRect(g.w - R + 10, T + H - (k + 1) * H / 50, 12, H / 50 + 0.6); }
         c.fillStyle = "#333"; c.fillText(String(+hi.toPrecision(3)), g.w - R + 24, T + 10); c.fillText(String(+lo.toPrecision(3)), g.w - R + 24, T + H);
-        c.save(); c.translate(12, T + H / 2 + 30); c.rotate(-Math.PI / 2); c.fillText(vy.name + (vy.unit ? " [" + vy.unit + "]" : " [-]"), 0, 0); c.restore();
+        var yl = vy.name + (vy.unit ? " [" + vy.unit + "]" : " [-]");
+        c.save(); c.translate(11, T + H / 2 + c.measureText(yl).width / 2); c.rotate(-Math.PI / 2); c.fillText(yl, 0, 0); c.restore();
+        var yt = ticks(vy.lo, vy.hi, Math.max(3, Math.floor(H / 40)));
+        c.strokeStyle = "#333"; c.lineWidth = 1;
+        yt.forEach(function (v) {
+          var py = T + H * (1 - (v - vy.lo) / (vy.hi - vy.lo)), t = String(+v.toPrecision(3));
+          c.beginPath(); c.moveTo(L - 4, py); c.lineTo(L, py); c.stroke();
+          c.fillText(t, L - 6 - c.measureText(t).width, py + 4);
+        });
+        self.surfaceTicks.y = yt;
         surfNote.textContent = "Control surface of " + out.name + " (colour, " + (out.unit || "-") + ") over " + vx.name + " and " + vy.name +
           (sys.inputs.length > 2 ? ", the other inputs at their slider values" : "") + "; white ring: the current point" + (S.z.some(function (v) { return v !== v; }) ? "; grey: no rule fires" : "") + ", " +
           out.name + " = " + fmt(here) + (sys.table && sys.table.values ? "; drawn from the lookup table." : "; exact inference in the page.");
       }
-      c.fillStyle = "#333"; c.fillText(String(+vx.lo.toPrecision(3)), L, g.h - 14); var hs = String(+vx.hi.toPrecision(3)); c.fillText(hs, L + W - c.measureText(hs).width, g.h - 14);
+      c.fillStyle = "#333"; c.strokeStyle = "#333"; c.lineWidth = 1;
+      var xt = ticks(vx.lo, vx.hi, Math.max(3, Math.floor(W / 60)));
+      xt.forEach(function (v) {
+        var px = L + W * (v - vx.lo) / (vx.hi - vx.lo), t = String(+v.toPrecision(3));
+        c.beginPath(); c.moveTo(px, T + H); c.lineTo(px, T + H + 4); c.stroke();
+        c.fillText(t, Math.min(Math.max(px - c.measureText(t).width / 2, 0), g.w - c.measureText(t).width), g.h - 14);
+      });
+      self.surfaceTicks.x = xt;
       var xl = vx.name + (vx.unit ? " [" + vx.unit + "]" : " [-]"); c.fillText(xl, L + W / 2 - c.measureText(xl).width / 2, g.h - 2);
+    }
+    // Tick values of an axis from lo to hi: multiples of 1, 2 or 5 × 10^k, about ``count`` of them.
+    function ticks(lo, hi, count) {
+      if (!(hi > lo)) return [lo];
+      var raw = (hi - lo) / count, mag = Math.pow(10, Math.floor(Math.log10(raw))), step = mag;
+      [1, 2, 5, 10].forEach(function (m) { if (raw > m * mag * 0.75) step = m * mag; });
+      var out = [];
+      for (var v = Math.ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9; v += step) out.push(Math.abs(v) < step * 1e-9 ? 0 : +v.toPrecision(12));
+      return out;
     }
     this.update = function () {
       var mu = M.degrees(xs), acts = M.activations(mu);
