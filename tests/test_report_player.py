@@ -135,3 +135,25 @@ def test_a_long_run_is_decimated_and_says_so(report):
     assert (d["x"], d["y"], d["theta"]) == (row["x"], row["y"], row["theta"])
     html_text = (report / "report.html").read_text(encoding="utf-8")
     assert "https://" not in html_text and "http://" not in html_text
+
+
+def test_the_reference_label_covers_no_robot_and_the_legend_names_it(report):
+    """At frames where the robots crowd the reference point (the approach, the cusps), the label
+    "reference point" is drawn in a box that no robot body overlaps (each robot's half-diagonal,
+    from its drawn centre and the drawing's own metres-to-pixels scale), and the legend keys it."""
+    frames = [0, 20, 75, 95, 150, 225, 300]
+    with browser_page() as page:
+        page.goto((report / "report.html").as_uri())
+        P = _player(page, "paper")
+        got = page.evaluate(f"""(ks) => ks.map(k => {{ const p = {P}; p.setFrame(k);
+            const a = p.toPixel(0, 0), b = p.toPixel(1, 0);
+            return [p.refLabel, p.drawn, b[0] - a[0], p.data.robot.axle_length]; }})""", frames)
+        legend = page.locator(".wb-player[data-scenario='paper'] .wb-legend").inner_text()
+        assert not page.errors, page.errors
+    assert "reference point" in legend and "cusp" in legend
+    for box, drawn, scale, axle in got:
+        assert box["w"] > 20 and box["h"] > 8 and not box["covered"]
+        for robot in drawn.values():
+            dx = max(box["x"] - robot["px"], 0.0, robot["px"] - box["x"] - box["w"])
+            dy = max(box["y"] - robot["py"], 0.0, robot["py"] - box["y"] - box["h"])
+            assert np.hypot(dx, dy) >= 0.7 * axle * scale, (box, robot)

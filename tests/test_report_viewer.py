@@ -283,3 +283,24 @@ def test_grading_feedback_page_has_the_students_rule_base_viewer(tmp_path):
     for name, out in got.items():
         span = float(fs.outputs[name].universe[1] - fs.outputs[name].universe[0])
         assert out["exact"] == pytest.approx(float(want[name]), abs=1e-9 * span)
+
+
+def test_both_axes_of_a_two_input_surface_have_tick_values(tmp_path):
+    """rulebases/coupled.toml: v over range_error ∈ [0, 1] m × heading_error ∈ [−π, π] rad; each
+    axis has at least three ticks, all inside its universe, evenly spaced by 1, 2 or 5 × 10^k."""
+    from workbench.fuzzy.io import load
+    from workbench.report.viewer import write_viewer_page
+
+    write_viewer_page(load(ROOT / "rulebases" / "coupled.toml"), "coupled.toml", tmp_path / "c.html")
+    with browser_page() as page:
+        page.goto((tmp_path / "c.html").as_uri())
+        ticks = page.evaluate("document.querySelector('.wb-viewer').wbViewer.surfaceTicks")
+        assert not page.errors, page.errors
+    for axis, (lo, hi) in (("x", (0.0, 1.0)), ("y", (-np.pi, np.pi))):
+        t = np.asarray(ticks[axis])
+        assert len(t) >= 3 and t.min() >= lo - 1e-9 and t.max() <= hi + 1e-9, (axis, t)
+        step = np.diff(t)
+        assert np.allclose(step, step[0])
+        mantissa = step[0] / 10 ** np.floor(np.log10(step[0]))
+        assert min(abs(mantissa - m) for m in (1, 2, 5)) < 1e-9, (axis, step[0])
+    assert 0.0 in list(ticks["y"]) and ticks["x"][0] == 0.0 and ticks["x"][-1] == 1.0

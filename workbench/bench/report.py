@@ -95,12 +95,17 @@ def live_suite(quick: bool) -> list[Figure]:
     out = []
     for name, target, what in LIVE_FIGURES:
         value = med(name)
-        out.append(Figure(name, value, "s", "<= 1 s" if target else "", (value <= 1.0) if target else None, f"{note}; {what}"))
+        where = {"report_preview_cpu_after_term_edit": "preview", "report_rerun_cpu_after_term_edit": "report"}.get(name)
+        stages = f"; stages of the last edit: {STAGES[where]}" if where and STAGES.get(where) else ""
+        out.append(Figure(name, value, "s", "<= 1 s" if target else "", (value <= 1.0) if target else None,
+                          f"{note}; {what}{stages}"))
     return out
 
 
 #: (figure, has the issue's 1 s target, what it measures) of :func:`live_suite`.
 LIVE_FIGURES = (
+    ("report_file_watcher_latency", False, "from the save (the file's modification time) to the warm process seeing "
+     "the change (watchfiles, inotify; its log line 'change seen X ms after the save')"),
     ("report_edit_to_reloaded_page", True, "the first page holding the edited term reloaded in Chromium: the preview "
      "(quick runs; the scikit-fuzzy runs, start-pose study and stability analysis still computing, as its banner "
      "says), or the complete page if it came first"),
@@ -150,7 +155,20 @@ def _one_edit(page: Any, rb: Path, pattern: "re.Pattern[str]", peak: str, status
     lines = _preview_lines(log)
     if len(lines) > n0:
         out["report_preview_after_term_edit"], out["report_preview_cpu_after_term_edit"] = lines[-1]
+    STAGES["report"] = "; ".join(f"{n} {w:.2f} s ({c:.2f} CPU)" for n, w, c in st.get("stages", []) if w >= 0.005)
+    logged = log.read_text().splitlines()
+    for i in range(len(logged) - 1, 0, -1):
+        if logged[i - 1].startswith("preview:") and logged[i].startswith("  stages: "):
+            STAGES["preview"] = logged[i][len("  stages: "):]
+            break
+    latencies = [float(m.group(1)) for m in map(re.compile(r"change seen ([0-9.]+) ms").match, logged) if m]
+    if latencies:
+        out["report_file_watcher_latency"] = latencies[-1] / 1000.0
     return out
+
+
+#: The per-stage times of the last edit's preview and complete page (warm process's log and /status).
+STAGES: dict[str, str] = {}
 
 
 def _load() -> str:

@@ -74,8 +74,11 @@ def _live(spec: Path, out: Path | None, serve: bool, port: int) -> None:
         while True:
             files = _inputs(spec)
             click.echo(f"watching {len(files)} file(s); Ctrl-C to stop", err=True)
-            for _changes in watch_files(*{f.parent for f in files}, debounce=100, step=20,
-                                        watch_filter=lambda _c, p: Path(p).resolve() in files):
+            for changes in watch_files(*{f.parent for f in files}, debounce=100, step=20,
+                                       watch_filter=lambda _c, p: Path(p).resolve() in files):
+                seen = _latency(changes)
+                if seen is not None:
+                    click.echo(f"change seen {1000 * seen:.0f} ms after the save", err=True)
                 live.rebuild()
                 if _inputs(spec) != files:
                     break      # the spec now names other files: watch those
@@ -83,6 +86,21 @@ def _live(spec: Path, out: Path | None, serve: bool, port: int) -> None:
         live.settle()      # a report still being finished on disk is stopped: the last complete one stays
         if server is not None:
             server.close()
+
+
+def _latency(changes: Any) -> float | None:
+    """Seconds from the last save among ``changes`` (watchfiles' (change, path) pairs; its file's
+    modification time) to now: the file watcher's latency. None when no changed file is left."""
+    import os
+    import time
+
+    times = []
+    for _, path in changes:
+        try:
+            times.append(os.stat(path).st_mtime)
+        except OSError:
+            continue
+    return max(0.0, time.time() - max(times)) if times else None
 
 
 def _inputs(spec: Path) -> set[Path]:
