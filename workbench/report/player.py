@@ -57,18 +57,25 @@ def player_data(steps: "pd.DataFrame", names: Mapping[str, str], robot: Any, cus
     """(payload, raw arrays) of the player of one scenario's ``steps`` (all its controllers)."""
     import numpy as np
 
-    labels = list(dict.fromkeys(steps["controller"].astype(str)))
-    by = {lab: steps[steps["controller"].astype(str) == lab] for lab in labels}
-    samples = min(len(g) for g in by.values())
+    who = steps["controller"].astype(str).to_numpy()
+    labels = list(dict.fromkeys(who))
+    rows = {lab: np.flatnonzero(who == lab) for lab in labels}     # row numbers, not copies of the frame
+    samples = min(len(r) for r in rows.values())
     idx = frame_index(samples, max_frames)
-    first = by[labels[0]]
-    t = first["t"].to_numpy(dtype=float)[:samples]
+    values: dict[str, Any] = {}
+
+    def column(lab: str, col: str) -> Any:       # one run's column, read once per call of this function
+        if col not in values:
+            values[col] = steps[col].to_numpy(dtype=float)
+        return values[col][rows[lab]]
+
+    t = column(labels[0], "t")[:samples]
     raw = {"t": numbers(t[idx]), "index": "[" + ",".join(map(str, idx)) + "]"}
     runs = []
     for i, lab in enumerate(labels):
         runs.append({"label": lab, "name": names.get(lab, lab), "colour": COLOURS[i % len(COLOURS)]})
     cusp_points = []
-    x_ref, y_ref = first["x_ref"].to_numpy(dtype=float), first["y_ref"].to_numpy(dtype=float)
+    x_ref, y_ref = column(labels[0], "x_ref"), column(labels[0], "y_ref")
     for c in cusps:
         k = int(np.argmin(np.abs(t - c)))
         cusp_points.append({"t": float(c), "x": float(x_ref[k]), "y": float(y_ref[k])})
@@ -79,7 +86,7 @@ def player_data(steps: "pd.DataFrame", names: Mapping[str, str], robot: Any, cus
                "robot": {"axle_length": robot.axle_length, "wheel_radius": robot.wheel_radius,
                          "s_max": robot.s_max, "omega_max": robot.omega_max}}
     raw["reference"] = '{"x":' + numbers(x_ref[:samples]) + ',"y":' + numbers(y_ref[:samples]) + "}"
-    body = [_run_text(run, by[run["label"]], samples, idx) for run in runs]
+    body = [_run_text(run, [column(run["label"], col)[:samples][idx] for col in COLUMNS]) for run in runs]
     raw["runs"] = "[" + ",".join(body) + "]"
     return payload, raw
 
@@ -90,13 +97,13 @@ def player_data(steps: "pd.DataFrame", names: Mapping[str, str], robot: Any, cus
 _TEXT: dict[str, str] = {}
 
 
-def _run_text(run: dict[str, Any], g: "pd.DataFrame", samples: int, idx: list[int]) -> str:
-    """One run's JSON object (its label, name, colour and the :data:`COLUMNS` at the frames ``idx``)."""
+def _run_text(run: dict[str, Any], columns: list[Any]) -> str:
+    """One run's JSON object: its label, name and colour, and its :data:`COLUMNS` (``columns``, at the frames shown)."""
     import hashlib
 
     import numpy as np
 
-    columns = [np.ascontiguousarray(g[col].to_numpy(dtype=float)[:samples][idx]) for col in COLUMNS]
+    columns = [np.ascontiguousarray(c, dtype=float) for c in columns]
     digest = hashlib.sha256(_json(run).encode())
     for c in columns:
         digest.update(c.tobytes())

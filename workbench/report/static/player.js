@@ -125,6 +125,7 @@
       });
       var r0 = runs[0], rp0 = P(r0.x_ref[k], r0.y_ref[k]);      // the reference point, under the robots
       c.fillStyle = "#000"; c.beginPath(); c.arc(rp0[0], rp0[1], 4, 0, 2 * Math.PI); c.fill();
+      self.refLabel = referenceLabel(c, k, rp0, g);   // where no robot or trail is; the robots are drawn over its leader
       self.drawn = {};
       runs.forEach(function (r) {
         if (!shown[r.label]) return;
@@ -134,7 +135,6 @@
         robot(c, r.x[k], r.y[k], r.theta[k], r.colour);
         self.drawn[r.label] = { x: r.x[k], y: r.y[k], theta: r.theta[k], x_ref: r.x_ref[k], y_ref: r.y_ref[k], px: bp[0], py: bp[1] };
       });
-      self.refLabel = referenceLabel(c, k, rp0, g);   // drawn last, where no robot or trail is
       drawSpeeds(k);
       scrub.value = String(k);
       clock.textContent = "t = " + D.t[k].toFixed(2) + " s (sample " + D.index[k] + " of " + D.samples + ")";
@@ -150,7 +150,8 @@
 
     // The label of the reference point: of 16 places around it (two rings), the one whose box
     // covers the fewest robots (weighted heavily) and trail or path points, nearest first on a
-    // tie; drawn on a white box with a leader line, after the robots, so nothing hides it.
+    // tie; drawn on a white box with a leader line before the robots (which no box overlaps), so
+    // a robot at the reference point hides only the start of the leader line.
     function referenceLabel(c, k, rp, g) {
       c.font = "11px sans-serif";
       var text = "reference point", w = c.measureText(text).width + 6, h = 15, best = null;
