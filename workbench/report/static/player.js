@@ -175,6 +175,10 @@
           if (dx * dx + dy * dy < body * body) score += 100;
         });
         pts.forEach(function (p) { if (p[0] > box.x - 2 && p[0] < box.x + w + 2 && p[1] > box.y - 2 && p[1] < box.y + h + 2) score += 1; });
+        D.cusps.forEach(function (q) {                                   // the cusps' own labels: keep clear of them
+          var p = P(q.x, q.y), tw = c.measureText("cusp t=" + q.t.toFixed(2) + " s").width;
+          if (box.x < p[0] + 9 + tw + 2 && box.x + w > p[0] - 9 && box.y < p[1] + 9 && box.y + h > p[1] - 18) score += 20;
+        });
         if (best === null || score < best.score) best = { score: score, box: box };
       }
       if (best === null) best = { score: 0, box: { x: Math.min(rp[0] + 8, g.w - w - 2), y: Math.max(rp[1] - 24, 2), w: w, h: h } };
