@@ -34,6 +34,7 @@ class Figure:
 SUITES: dict[str, str] = {
     "simulation": "workbench.bench.simulation:suite",
     "fuzzy": "workbench.bench.fuzzy:suite",
+    "table": "workbench.bench.table:suite",
     "mpc": "workbench.bench.mpc:suite",
     "report": "workbench.bench.report:suite",
     "live": "workbench.bench.report:live_suite",

@@ -42,6 +42,9 @@ class FuzzyOptions(Definition):
     no_rule_fired: Literal["error", "hold", "default"] | None = Field(
         None, description="override the rule base's inference.no_rule_fired policy")
     firing_diagnostics: bool = Field(False, description="record the strongest rule of each output per step")
+    candidate: bool = Field(False, description="a tuning candidate (workbench tune sets it for the runs of its objective, "
+                                               "which are not published): its lookup tables are not kept in the disk cache "
+                                               "and their error bounds not measured (no table_error_bound_* params)")
 
 
 def default_rulebase() -> Path:
@@ -52,12 +55,12 @@ def default_rulebase() -> Path:
     return find("rulebases/paper.toml")
 
 
-def make_engine(rb: Any, engine: str, source: str) -> Any:
+def make_engine(rb: Any, engine: str, source: str, disk_cache: bool = True) -> Any:
     """The named inference engine for rule base ``rb`` (see :mod:`workbench.fuzzy.engines`; fast
-    engines shared by content in this process and their tables kept on disk)."""
+    engines shared by content in this process and their tables kept on disk unless not ``disk_cache``)."""
     from workbench.fuzzy.engines import make_engine as make
 
-    return make(rb, engine, source)
+    return make(rb, engine, source, disk_cache)
 
 
 class FuzzyController:
@@ -66,9 +69,11 @@ class FuzzyController:
     name = "fuzzy"
     batch_kernel = "workbench.batch.fuzzy:FuzzyKernel"   # B runs at once (workbench.batch; fast and exact engines)
 
-    def __init__(self, rb: Any, engine: Any, policy: str, path: Path | None, firing: bool = False, binding: Any = None):
+    def __init__(self, rb: Any, engine: Any, policy: str, path: Path | None, firing: bool = False, binding: Any = None,
+                 bounds: bool = True):
         """``path`` is the file ``rb`` was read from, or None for a rule base made in Python (its
-        hash is then the hash of its TOML text)."""
+        hash is then the hash of its TOML text). ``bounds``: record the engine's table error bounds
+        as params ``table_error_bound_<output>`` (reading them measures them)."""
         self.rulebase, self.engine, self.policy, self.firing = rb, engine, policy, firing
         where = str(path) if path is not None else f"rule base '{rb.name}' (in memory)"
         binding = binding if binding is not None else bind(rb, where, policy)
@@ -83,7 +88,7 @@ class FuzzyController:
         self.diagnostics: dict[str, float] = {}
         self.params: dict[str, Any] = {"rulebase": where, "rulebase_sha256": sha256_file(path) if path is not None
                                        else sha256_text(_toml(rb)), "engine": engine.name, "no_rule_fired": policy}
-        for out, bound in getattr(engine, "error_bounds", {}).items():
+        for out, bound in (getattr(engine, "error_bounds", {}) if bounds else {}).items():
             self.params[f"table_error_bound_{out}"] = bound
         self._rule_no = {rb.label(i): i + 1 for i in range(len(rb.rules))}
         self.reset()
@@ -181,7 +186,8 @@ def make_fuzzy(ctx: ControllerContext) -> FuzzyController:
     policy = opts.no_rule_fired
     binding = bind(rb, where, policy)
     policy = policy or binding.no_rule_fired
-    return FuzzyController(rb, make_engine(rb, opts.engine, where), policy, path, opts.firing_diagnostics, binding)
+    engine = make_engine(rb, opts.engine, where, disk_cache=not opts.candidate)
+    return FuzzyController(rb, engine, policy, path, opts.firing_diagnostics, binding, bounds=not opts.candidate)
 
 
 FUZZY = ControllerType("fuzzy", make_fuzzy, FuzzyOptions, files={"rulebase": FileOption("rulebase", default_rulebase)},

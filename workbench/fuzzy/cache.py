@@ -17,6 +17,7 @@ a table value. Nothing read back is trusted blindly:
 from __future__ import annotations
 
 import hashlib
+import math
 import io
 import json
 import os
@@ -133,7 +134,9 @@ def load(rb: RuleBase, systems: list[System]) -> list[Table | None] | None:
             tables.append(None)
             continue
         t = Table(tuple(float(v) for v in arrays[f"lo_{k}"]), tuple(float(v) for v in arrays[f"step_{k}"]),
-                  tuple(int(v) for v in arrays[f"size_{k}"]), arrays[f"values_{k}"].tolist(), float(arrays[f"bound_{k}"]))
+                  tuple(int(v) for v in arrays[f"size_{k}"]), arrays[f"values_{k}"].tolist(), None, system)
+        bound = float(arrays[f"bound_{k}"])
+        t.bound = bound if bound == bound else None     # NaN: not measured when stored, measured when read
         if len(t.size) != len(system.inputs) or int(np.prod(t.size)) != len(t.values) or not _verified(system, t, rng):
             path.unlink(missing_ok=True)
             return None
@@ -152,7 +155,8 @@ def store(rb: RuleBase, tables: list[Table | None]) -> Path | None:
     for k, t in enumerate(tables):
         if t is not None:
             arrays.update({f"lo_{k}": np.array(t.lo), f"step_{k}": np.array(t.step), f"size_{k}": np.array(t.size),
-                           f"values_{k}": np.array(t.values), f"bound_{k}": np.array(t.error_bound)})
+                           f"values_{k}": np.array(t.values),
+                           f"bound_{k}": np.array(math.nan if t.bound is None else t.bound)})
     arrays["digest"] = np.array(_digest(arrays))
     path = d / f"{key(rb)}.npz"
     try:

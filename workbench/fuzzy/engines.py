@@ -35,6 +35,8 @@ _FAST: dict[str, Any] = {}
 #: lookup tables built in this process, by the content of the one-output system they tabulate
 #: (at most 256 kept): an edit of one output's term rebuilds that output's table only.
 _TABLES: dict[str, Any] = {}
+#: cache folder/key of the fast engines whose tables this process read from or wrote to the disk cache.
+_ON_DISK: set[str] = set()
 
 
 def _system_key(system: Any, refinement: int) -> str:
@@ -57,19 +59,19 @@ def _system_key(system: Any, refinement: int) -> str:
     return h.hexdigest()
 
 
-def _exact(rb: RuleBase, source: str) -> Any:
+def _exact(rb: RuleBase, source: str, disk_cache: bool) -> Any:
     from workbench.fuzzy.exact import ExactEngine
 
     return ExactEngine(rb)
 
 
-def _skfuzzy(rb: RuleBase, source: str) -> Any:
+def _skfuzzy(rb: RuleBase, source: str, disk_cache: bool) -> Any:
     from workbench.fuzzy.skfuzzy import SkfuzzyEngine
 
     return SkfuzzyEngine(rb, source)
 
 
-def _fast(rb: RuleBase, source: str) -> Any:
+def _fast(rb: RuleBase, source: str, disk_cache: bool) -> Any:
     import workbench.fuzzy.cache as cache
     from workbench.fuzzy.fast import FastEngine, build_table
     from workbench.fuzzy.inference import compile_systems
@@ -79,7 +81,7 @@ def _fast(rb: RuleBase, source: str) -> Any:
         if len(_FAST) >= 64:
             _FAST.pop(next(iter(_FAST)))
         systems = compile_systems(rb)
-        tables = cache.load(rb, systems)
+        tables = cache.load(rb, systems) if disk_cache else None
         if tables is None:
             tables = []
             for s in systems:
@@ -89,17 +91,26 @@ def _fast(rb: RuleBase, source: str) -> Any:
                         _TABLES.pop(next(iter(_TABLES)))
                     _TABLES[k] = build_table(s, rb.inference.lookup_refinement)
                 tables.append(_TABLES[k])
-            cache.store(rb, tables)
+        else:
+            _ON_DISK.add(f"{cache.folder()}/{key}")
         _FAST[key] = FastEngine(rb, tables)
+    where = f"{cache.folder()}/{key}"
+    if disk_cache and where not in _ON_DISK:    # built here (or first for a tuning candidate): kept now
+        if len(_ON_DISK) >= 1024:
+            _ON_DISK.clear()
+        cache.store(rb, _FAST[key].tables)
+        _ON_DISK.add(where)
     return _FAST[key]
 
 
-_BUILDERS: dict[str, Callable[[RuleBase, str], Any]] = {"exact": _exact, "fast": _fast, "skfuzzy": _skfuzzy}
+_BUILDERS: dict[str, Callable[[RuleBase, str, bool], Any]] = {"exact": _exact, "fast": _fast, "skfuzzy": _skfuzzy}
 
 
-def make_engine(rb: RuleBase, engine: str = "fast", source: str = "argument --engine") -> Any:
+def make_engine(rb: RuleBase, engine: str = "fast", source: str = "argument --engine", disk_cache: bool = True) -> Any:
     """The engine named ``engine`` for ``rb``; an unknown name lists the valid ones, and a rule
-    base the engine cannot evaluate is refused with the located reasons."""
+    base the engine cannot evaluate is refused with the located reasons. ``disk_cache=False``:
+    the fast engine's tables are neither read from nor written to the disk cache (a tuning
+    candidate's: thousands of one-off rule bases)."""
     if engine not in _BUILDERS:
         raise InputError(Problem(source, "", unknown_name("engine", engine, ENGINES)))
-    return _BUILDERS[engine](rb, source)
+    return _BUILDERS[engine](rb, source, disk_cache)

@@ -14,7 +14,9 @@ Two interpolations of the same table exist: :func:`lookup`, plain Python for the
 path of a control step, and :func:`interpolate`, NumPy for arrays. The error bound compares
 :func:`interpolate` with the exact evaluator at 1/4, 1/2 and 3/4 of every cell of a one-input
 table, and at the centre and four random points of :data:`BOUND_SAMPLES` cells of a two-input
-table, and multiplies the largest difference by :data:`BOUND_FACTOR` = 4/3: where the exact
+table, and multiplies the largest difference by :data:`BOUND_FACTOR` = 4/3 (measured when the bound is
+first read, :attr:`Table.error_bound`: three of a one-input table's four exact evaluations are
+for it, and a table nobody asks the bound of, such as a tuning candidate's, never pays): where the exact
 curve is straight on both sides of one kink inside a cell, the interpolation error is a tent
 over the cell, and one of 1/4, 1/2, 3/4 sees at least 3/4 of its peak. It is a measurement with
 that margin, not a proof (a cell with several kinks, or an unsampled two-input cell, can hide
@@ -25,7 +27,7 @@ more; ``docs/rulebases.md``). Tests check both interpolations against SciPy's
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -49,13 +51,24 @@ BOUND_FACTOR = 4.0 / 3.0
 @dataclass
 class Table:
     """A tabulated system: grid axes (start, step, size), values (flat, row-major, NaN where no
-    rule fired) and the measured error bound [output units]."""
+    rule fired) and the measured error bound [output units], measured when first read
+    (:attr:`error_bound`; ``bound`` is None until then) from ``system``, the system tabulated."""
 
     lo: tuple[float, ...]
     step: tuple[float, ...]
     size: tuple[int, ...]
     values: list[float]
-    error_bound: float
+    bound: float | None = None
+    system: System | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def error_bound(self) -> float:
+        """The measured error bound (see the module docstring), measured at the first read."""
+        if self.bound is None:
+            if self.system is None:
+                raise ValueError("the table's error bound was not measured and its system is not known")
+            self.bound = measure_bound(self.system, self)
+        return self.bound
 
 
 def _bound_points(axes: list[np.ndarray]) -> list[np.ndarray]:
@@ -102,14 +115,19 @@ def build_table(system: System, refinement: int) -> Table | None:
     axes = [np.linspace(u[0], u[-1], (len(u) - 1) * r + 1) for u in system.in_universe]
     mesh = np.meshgrid(*axes, indexing="ij")
     values = values_and_activations(system, [m.ravel() for m in mesh])[0]
-    table = Table(tuple(float(a[0]) for a in axes), tuple(float(a[1] - a[0]) for a in axes),
-                  tuple(len(a) for a in axes), values.tolist(), 0.0)
+    return Table(tuple(float(a[0]) for a in axes), tuple(float(a[1] - a[0]) for a in axes),
+                 tuple(len(a) for a in axes), values.tolist(), None, system)
+
+
+def measure_bound(system: System, table: Table) -> float:
+    """The error bound of ``table`` (a table of ``system``): the largest difference between
+    :func:`interpolate` and the exact evaluator at the bound points, times :data:`BOUND_FACTOR`."""
+    axes = [np.linspace(u[0], u[-1], n) for u, n in zip(system.in_universe, table.size)]
     points = _bound_points(axes)
     exact = values_and_activations(system, points)[0]
     approx = interpolate(table, points)
     ok = np.isfinite(exact) & np.isfinite(approx)
-    table.error_bound = BOUND_FACTOR * float(np.max(np.abs(exact[ok] - approx[ok]), initial=0.0))
-    return table
+    return BOUND_FACTOR * float(np.max(np.abs(exact[ok] - approx[ok]), initial=0.0))
 
 
 def interpolate(table: Table, x: Sequence[np.ndarray]) -> np.ndarray:
@@ -171,7 +189,8 @@ class FastEngine:
 
     @property
     def error_bounds(self) -> dict[str, float]:
-        """Measured table error per output [output units] (0 for exactly evaluated outputs)."""
+        """Measured table error per output [output units] (0 for exactly evaluated outputs); reading
+        it measures the bounds not yet measured."""
         return {s.output: (t.error_bound if t else 0.0) for s, t in zip(self.systems, self.tables)}
 
     def _point(self, values: Mapping[str, float]) -> dict[str, float]:

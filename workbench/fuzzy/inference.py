@@ -14,7 +14,8 @@ at once. The Mamdani arithmetic is scikit-fuzzy's, replicated:
 4. upsample the output universe with the points where each used term crosses its cut, shape each
    term by its cut (``min`` clips; ``product`` scales — our extension, scikit-fuzzy has only
    ``min``), combine the terms with max;
-5. defuzzify on that upsampled universe (:mod:`~workbench.fuzzy.defuzzify`).
+5. defuzzify on that upsampled universe (:mod:`~workbench.fuzzy.defuzzify`: for centroid, mom, som
+   and lom without building it, from the set on the universe samples corrected at the crossings).
 
 Sugeno systems (:mod:`~workbench.fuzzy.sugeno`) share steps 1–2. "No rule fired" (every
 activation of the output is 0, or the aggregated set is empty) gives NaN, where scikit-fuzzy
@@ -29,7 +30,7 @@ import numpy as np
 
 from workbench.fuzzy.compiled import CompiledRule, System
 from workbench.fuzzy.definition import RuleBase
-from workbench.fuzzy.defuzzify import DEFUZZIFIERS, aggregate_sets, crossings
+from workbench.fuzzy.defuzzify import DEFUZZIFIERS, GENERAL, aggregate_sets, crossings
 from workbench.fuzzy.hedges import apply
 from workbench.fuzzy.membership import sample
 from workbench.fuzzy.operators import AGGREGATIONS, AND_OPS, OR_OPS
@@ -163,8 +164,9 @@ def aggregate(system: System, term_cut: dict[int, float]) -> tuple[np.ndarray, n
     return grid, aggregate_sets(x, system.out_mf[rows], c[None, :], grid[None, :], system.implication)[0]
 
 
-def _mamdani(system: System, acts: np.ndarray) -> np.ndarray:
-    """Crisp Mamdani outputs at every point of ``acts`` (rules, points); NaN where nothing fired."""
+def _mamdani(system: System, acts: np.ndarray, general: bool = False) -> np.ndarray:
+    """Crisp Mamdani outputs at every point of ``acts`` (rules, points); NaN where nothing fired.
+    ``general``: the upsampled grid built per point (the reference of the fast path)."""
     points = acts.shape[1]
     if not system.rules:
         return np.full(points, np.nan)
@@ -176,21 +178,25 @@ def _mamdani(system: System, acts: np.ndarray) -> np.ndarray:
     mf = system.out_mf[rows]
     for s in range(0, points, chunk):
         c = np.stack([cut[t][s:s + chunk] for t in rows], axis=1)            # (P, terms)
-        out[s:s + chunk] = DEFUZZIFIERS[system.defuzzification](system.out_universe, mf, c, system.implication)
+        out[s:s + chunk] = (GENERAL if general else DEFUZZIFIERS)[system.defuzzification](
+            system.out_universe, mf, c, system.implication)
     out[~np.any(acts > 0, axis=0)] = np.nan
     return out
 
 
-def values_and_activations(system: System, values: Sequence[Any]) -> tuple[np.ndarray, np.ndarray]:
+def values_and_activations(system: System, values: Sequence[Any], general: bool = False
+                           ) -> tuple[np.ndarray, np.ndarray]:
     """Crisp outputs (NaN where no rule fired), shape (points,), and the rule activations
-    (rules, points) at the points ``values`` (one array per input of the system)."""
+    (rules, points) at the points ``values`` (one array per input of the system); ``general``:
+    Mamdani defuzzification on the upsampled grid built per point instead of the fast path
+    (:mod:`~workbench.fuzzy.defuzzify`; equal to it, the reference it is tested against)."""
     xs = clipped(system, values)
     points = max((x.size for x in xs), default=1)
     xs = [np.broadcast_to(x, (points,)) for x in xs]
     acts = activations(system, fuzzify(system, xs)) if system.rules else np.zeros((0, points))
     if system.kind == "sugeno":
         return sugeno_values(system, acts, xs), acts
-    return _mamdani(system, acts), acts
+    return _mamdani(system, acts, general), acts
 
 
 def evaluate_many(system: System, points: Sequence[Any]) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 from workbench.errors import InputError, Problem
 from workbench.scenario import Scenario, load_scenario
 from workbench.sweep import locations as loc
-from workbench.sweep.engine import local_cluster
+from workbench.sweep.engine import close_cluster, local_cluster
 from workbench.sweep.plan import Task, run_id
 from workbench.sweep.scheduler import connect
 from workbench.sweep.worker import run_chunk
@@ -141,11 +141,14 @@ class Pool:
         return list(self.client.gather(futures))
 
     def close(self) -> None:
-        if self.client is not None:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
-        self.client = self.cluster = None
+        """Close the client and the local cluster (its scratch folder removed with it)."""
+        try:
+            if self.client is not None:
+                self.client.close()
+        finally:
+            if self.cluster is not None:
+                close_cluster(self.cluster)
+            self.client = self.cluster = None
 
     def __enter__(self) -> "Pool":
         return self
@@ -154,14 +157,27 @@ class Pool:
         self.close()
 
 
-def tasks_for(controller: str, candidates: Sequence[Candidate], cases: Sequence[Case]) -> list[list[Task]]:
-    """One chunk of sweep tasks per candidate, one task per case (deterministic run ids)."""
+def candidate_options(controller: str, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` marked as a tuning candidate's where the controller type offers it (option
+    ``candidate``: the runs are not published, so what only a published run records — the fuzzy
+    engine's table error bounds and its disk cache — is skipped)."""
+    from workbench.controllers.registry import get
+
+    fields = getattr(get(controller).options, "model_fields", {})
+    return {**options, "candidate": True} if "candidate" in fields else dict(options)
+
+
+def tasks_for(controller: str, candidates: Sequence[Candidate], cases: Sequence[Case], candidate: bool = False
+              ) -> list[list[Task]]:
+    """One chunk of sweep tasks per candidate, one task per case (deterministic run ids);
+    ``candidate``: runs of the objective only (:func:`candidate_options`)."""
     chunks = []
     for ci, cand in enumerate(candidates):
         chunk = []
+        options = candidate_options(controller, cand.options) if candidate else cand.options
         for k, case in enumerate(cases):
-            rid = run_id(case.scenario, controller, cand.options, cand.files)
-            chunk.append(Task(rid, ci, k, controller, case.scenario, cand.options, cand.files,
+            rid = run_id(case.scenario, controller, options, cand.files)
+            chunk.append(Task(rid, ci, k, controller, case.scenario, options, cand.files,
                               {}, case.scenario_path, case.scenario_sha256))
         chunks.append(chunk)
     return chunks
@@ -180,9 +196,10 @@ class Evaluation:
 
 def evaluate(controller: str, candidates: Sequence[Candidate], cases: Sequence[Case], metrics: Sequence[str],
              pool: Pool, batch: bool = True) -> Evaluation:
-    """Run every candidate on every case (see the module docstring); ``batch=False`` runs each
-    run in the one-run loop (the reference the tuning benchmark compares with)."""
-    outcomes = pool.run(tasks_for(controller, candidates, cases), batch)
+    """Run every candidate on every case (see the module docstring) as tuning candidates (their
+    runs only score the objective: :func:`candidate_options`); ``batch=False`` runs each run in
+    the one-run loop (the reference the tuning benchmark compares with)."""
+    outcomes = pool.run(tasks_for(controller, candidates, cases, candidate=True), batch)
     values = np.full((len(candidates), len(cases), len(metrics)), np.nan)
     errors = [""] * len(candidates)
     rows = []
