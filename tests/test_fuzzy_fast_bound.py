@@ -12,7 +12,7 @@ from scipy.interpolate import RegularGridInterpolator
 
 from workbench.controllers import ControllerContext, factory
 from workbench.fuzzy import cache, engines
-from workbench.fuzzy.fast import BOUND_FACTOR, _bound_points, build_table
+from workbench.fuzzy.fast import BOUND_FACTOR, bound_points, build_table
 from workbench.fuzzy.inference import compile_systems, values_and_activations
 from workbench.fuzzy.io import load
 from workbench.manifest import run_meta
@@ -36,7 +36,7 @@ def scratch_bound(system, table) -> float:
     """The bound from scratch: SciPy's linear interpolation of the table's values against the exact
     evaluator at the documented bound points, times 4/3."""
     axes = [np.linspace(u[0], u[-1], n) for u, n in zip(system.in_universe, table.size)]
-    points = _bound_points(axes)
+    points = bound_points(axes)
     grid = np.asarray(table.values).reshape(table.size)
     approx = RegularGridInterpolator(axes, grid)(np.column_stack(points))
     exact = values_and_activations(system, points)[0]
@@ -91,3 +91,13 @@ def test_a_table_stored_before_its_bound_was_read_measures_it_when_read_back(fre
     cache.store(rb, tables)                              # now measured: stored and read back as they are
     again = cache.load(rb, compile_systems(rb))
     assert again is not None and [t.bound for t in again] == [t.bound for t in tables]
+
+
+def test_the_spot_checks_of_a_steep_table_accept_its_own_values_every_time(fresh: Path) -> None:
+    """The spot checks evaluate at the points the table was built at: paper.toml's omega table (slope
+    ~15 rad/s per rad) was rejected at about one read in five when they were checked at lo + i · step,
+    an ulp away (2.4e-12 apart in the output, over the 1e-12 tolerance)."""
+    rb = load(ROOT / "rulebases" / "paper.toml")
+    systems = compile_systems(rb)
+    cache.store(rb, [build_table(s, rb.inference.lookup_refinement) for s in systems])
+    assert all(cache.load(rb, systems) is not None for _ in range(25))

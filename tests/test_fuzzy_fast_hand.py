@@ -126,7 +126,7 @@ def test_a_one_input_table_and_its_bound_by_hand():
 
 def test_the_bound_points_of_a_two_input_table_are_cell_centres_and_points_inside_the_cells():
     a, b = np.linspace(0.0, 1.0, 5), np.linspace(-1.0, 1.0, 3)
-    pa, pb = fast._bound_points([a, b])
+    pa, pb = fast.bound_points([a, b])
     k = min(BOUND_SAMPLES, 4 * 2)                     # 8 cells, fewer than BOUND_SAMPLES
     assert pa.shape == pb.shape == (5 * k,)
     np.testing.assert_allclose(((pa[:k] - 0.0) / 0.25) % 1.0, 0.5, atol=1e-12)    # centres
@@ -134,8 +134,8 @@ def test_the_bound_points_of_a_two_input_table_are_cell_centres_and_points_insid
     assert (pa >= 0.0).all() and (pa <= 1.0).all() and (pb >= -1.0).all() and (pb <= 1.0).all()
     assert len(set(np.round(pa[k:], 12))) > k           # the random points are not the centres
     big = [np.linspace(0, 1, 101), np.linspace(0, 1, 101)]   # 10 000 cells: BOUND_SAMPLES of them
-    assert fast._bound_points(big)[0].shape == (5 * BOUND_SAMPLES,)
-    (p,) = fast._bound_points([a])                    # one input: 1/4, 1/2, 3/4 of each of the 4 cells
+    assert fast.bound_points(big)[0].shape == (5 * BOUND_SAMPLES,)
+    (p,) = fast.bound_points([a])                    # one input: 1/4, 1/2, 3/4 of each of the 4 cells
     np.testing.assert_allclose(np.sort(p), np.sort(np.concatenate([a[:-1] + f * 0.25 for f in (0.25, 0.5, 0.75)])))
 
 
@@ -236,13 +236,13 @@ def test_interpolation_off_zero_and_on_curved_data_by_hand():
 
 def test_bound_points_cover_a_one_cell_axis_and_random_offsets_differ():
     a, b = np.array([0.0, 1.0]), np.linspace(0.0, 1.0, 5)       # one cell along a, four along b
-    pa, pb = fast._bound_points([a, b])
+    pa, pb = fast.bound_points([a, b])
     k = 4
     assert pa.shape == (5 * k,) and (pa[:k] == 0.5).all()
     offsets = pa[k:]                                           # lo = 0, width = 1: the offsets themselves
     assert (offsets >= 0).all() and (offsets <= 1).all() and len(set(np.round(offsets, 12))) == 4 * k
     # the same axes give the same points (a fixed seed: a table's bound is reproducible)
-    again = fast._bound_points([a, b])
+    again = fast.bound_points([a, b])
     assert all((x == y).all() for x, y in zip((pa, pb), again))
 
 

@@ -41,7 +41,7 @@ def _median(fn: Callable[[], Any], repeats: int) -> tuple[float, float]:
 
 def suite(quick: bool) -> list[Figure]:
     """The table-build figures (see the module docstring)."""
-    from workbench.fuzzy.fast import _bound_points, build_table, interpolate, plan_refinement
+    from workbench.fuzzy.fast import bound_points, build_table, interpolate, plan_refinement
     from workbench.fuzzy.inference import compile_systems, values_and_activations
     from workbench.fuzzy.io import load
 
@@ -53,7 +53,7 @@ def suite(quick: bool) -> list[Figure]:
     for s in systems:
         r = plan_refinement(s, refinement)
         axes = [np.linspace(u[0], u[-1], (len(u) - 1) * r + 1) for u in s.in_universe]
-        plans.append((s, [m.ravel() for m in np.meshgrid(*axes, indexing="ij")], _bound_points(axes)))
+        plans.append((s, [m.ravel() for m in np.meshgrid(*axes, indexing="ij")], bound_points(axes)))
 
     def before() -> None:
         for s, points, bound in plans:
@@ -81,8 +81,8 @@ def suite(quick: bool) -> list[Figure]:
     (b_w, b_c), (n_w, n_c), (nb_w, nb_c) = _median(before, repeats), _median(now, repeats), _median(now_bound, repeats)
     (g_w, g_c), (f_w, f_c) = _median(general_points, repeats), _median(fast_points, repeats)
     points = sum(len(p[1][0]) for p in plans)
-    bound_points = sum(len(p[2][0]) for p in plans)
-    same = f"paper.toml: {len(systems)} tables, {points} table points, {bound_points} bound points; median of {repeats}"
+    extra = sum(len(p[2][0]) for p in plans)
+    same = f"paper.toml: {len(systems)} tables, {points} table points, {extra} bound points; median of {repeats}"
     return [
         Figure("table build: before / now (paper.toml)", b_c / n_c, "x", f">= {TARGET:g}x", b_c / n_c >= TARGET,
                f"CPU {b_c * 1e3:.0f} ms -> {n_c * 1e3:.0f} ms (wall {b_w * 1e3:.0f} -> {n_w * 1e3:.0f} ms); {same}"),

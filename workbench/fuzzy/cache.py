@@ -100,7 +100,9 @@ def _verified(system: System, table: Table, rng: np.random.Generator) -> bool:
     values = np.asarray(table.values)
     flat = rng.integers(0, values.size, SPOT_CHECKS)
     index = np.unravel_index(flat, table.size)
-    xs = [np.asarray(lo + i * st) for lo, st, i in zip(table.lo, table.step, index)]
+    # the very points the table was built at (build_table's linspace axes): lo + i · step differs
+    # from them by an ulp of the universe, which moves a steep output by more than the tolerance
+    xs = [np.linspace(u[0], u[-1], n)[i] for u, n, i in zip(system.in_universe, table.size, index)]
     exact = values_and_activations(system, xs)[0]
     stored = values[flat]
     same_nan = np.isnan(exact) == np.isnan(stored)

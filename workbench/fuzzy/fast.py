@@ -71,7 +71,8 @@ class Table:
         return self.bound
 
 
-def _bound_points(axes: list[np.ndarray]) -> list[np.ndarray]:
+def bound_points(axes: list[np.ndarray]) -> list[np.ndarray]:
+    """The points the error bound of a table on ``axes`` is measured at (see the module docstring)."""
     if len(axes) == 1:
         a = axes[0]
         return [np.concatenate([a[:-1] + f * (a[1:] - a[:-1]) for f in (0.25, 0.5, 0.75)])]
@@ -123,7 +124,7 @@ def measure_bound(system: System, table: Table) -> float:
     """The error bound of ``table`` (a table of ``system``): the largest difference between
     :func:`interpolate` and the exact evaluator at the bound points, times :data:`BOUND_FACTOR`."""
     axes = [np.linspace(u[0], u[-1], n) for u, n in zip(system.in_universe, table.size)]
-    points = _bound_points(axes)
+    points = bound_points(axes)
     exact = values_and_activations(system, points)[0]
     approx = interpolate(table, points)
     ok = np.isfinite(exact) & np.isfinite(approx)
