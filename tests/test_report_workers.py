@@ -45,14 +45,15 @@ def _spec(tmp_path, text=SPEC):
     return folder
 
 
-def test_slow_runs_on_a_worker_equal_a_cold_build_and_the_report_on_disk_is_the_cold_one(tmp_path, monkeypatch):
+@pytest.mark.parametrize("preview", [True, False], ids=["serve", "watch"])
+def test_slow_runs_on_a_worker_equal_a_cold_build_and_the_report_on_disk_is_the_cold_one(tmp_path, monkeypatch, preview):
     from workbench.report import live as L
     from workbench.report.build import build_report
 
     monkeypatch.setattr(L, "SLOW_S", 0.0)        # every fresh run that took any time counts as slow: a worker's
     folder = _spec(tmp_path)
     pages = []
-    live = L.LiveReport(folder / "spec.toml", folder / "rep", preview=True, publish=pages.append)
+    live = L.LiveReport(folder / "spec.toml", folder / "rep", preview=preview, publish=pages.append)
     live.rebuild()
     live.settle(wait=True)
     rb = folder / "rb.toml"
@@ -60,11 +61,11 @@ def test_slow_runs_on_a_worker_equal_a_cold_build_and_the_report_on_disk_is_the_
     first = len(pages)
     page = live.rebuild()
     live.settle(wait=True)
-    assert page.kind == "report" and page.on_disk is not None
+    assert page.kind == "report" and (page.on_disk is not None or not preview)
     # the edited rule base's runs (both engines) were simulated by another process
     assert len(live.elsewhere) == 2 and all(pid != os.getpid() for pid in live.elsewhere.values())
     kinds = [p.kind for p in pages[first:]]
-    assert kinds[0] == "preview" and kinds[-1] == "report"
+    assert kinds == (["preview", "report"] if preview else ["report"])
     stages = dict((n, (w, c)) for n, w, c in page.stages)
     for name in ("spec loaded, runs keyed", "controllers built (lookup tables)", "tables and text",
                  "start-pose study", "stability analysis", "waiting for the runs on workers"):
