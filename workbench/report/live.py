@@ -303,6 +303,9 @@ class LiveReport:
         """Keep the figures the renderers drew (all of a complete report's with ``wait``, else those
         done so far, stopping the others) and forget the renderers."""
         for r in self._drawing:
+            if not (wait and r.eager):
+                r.cancel(wait=False)      # all asked at once: their pools terminate together
+        for r in self._drawing:
             if wait and r.eager:
                 r.join()          # a failed draw is not kept: the next report draws it again (and says why)
             else:
@@ -320,7 +323,7 @@ class LiveReport:
             self._stop = not wait
             if not wait:
                 for r in self._drawing:
-                    r.cancel()
+                    r.cancel(wait=False)      # all asked at once: their pools terminate together
             t.join()
             self._finishing, self._stop = None, False
         self._harvest(wait)

@@ -192,12 +192,14 @@ class Renderer:
             raise RuntimeError("figure drawing was cancelled")
         return [list(m or []) for m in self.made]
 
-    def cancel(self) -> None:
-        """Stop drawing (workers terminated); draws already done keep their files."""
+    def cancel(self, wait: bool = True) -> None:
+        """Stop drawing (workers terminated); draws already done keep their files. Without
+        ``wait`` only ask (the workers are terminated in the renderer's thread meanwhile): several
+        renderers asked first and waited for after stop together."""
         with self._cond:
             self._cancelled = True
             self._cond.notify_all()
-        if self._thread.ident is not None:
+        if wait and self._thread.ident is not None:
             self._thread.join()
 
     def finished_jobs(self) -> list[tuple[Job, list[str]]]:
