@@ -62,6 +62,7 @@ class Published:
     problems: list[str] = field(default_factory=list)
     cpu_s: float = 0.0              # CPU time of this process and its reaped children (figure workers) meanwhile
     figures: Callable[[str, str], bytes | None] | None = None   # (artifact key, file) → bytes, for a lazy page
+    stages: list[tuple[str, float, float]] = field(default_factory=list)   # (stage, wall s, CPU s) until this page
     on_disk: float | None = None    # a served report: seconds from the start of the rebuild to its files on disk
     disk_cpu_s: float | None = None  # CPU seconds (process and figure workers) until then
 
@@ -73,6 +74,7 @@ class LiveReport:
                  progress: Callable[[str], None] | None = None,
                  publish: Callable[[Published], None] | None = None):
         from workbench.report.keys import report_code, run_code
+        from workbench.report.stages import Stages
 
         self.spec_path = Path(spec_path)
         self.out_arg = Path(out) if out is not None else None
@@ -90,6 +92,8 @@ class LiveReport:
         self._scratch: list[Path] = []         # the previews' folders (removed once their figures are kept)
         self._stop = False
         self._cpu0 = _cpu()
+        self.stages = Stages()
+        self.elsewhere: dict[str, int] = {}     # run key → worker process id, of the last rebuild's runs on workers
         self._code = (run_code(), report_code())
 
     # -- what the process keeps ----------------------------------------------------------------
@@ -128,44 +132,57 @@ class LiveReport:
         from workbench.errors import InputError, SimulationError
         from workbench.report.keys import report_code, run_code
 
+        from workbench.report.stages import Stages
+
         t0 = time.perf_counter()
         self._cpu0 = _cpu()
-        if (run_code(), report_code()) != self._code:
-            return self._error(t0, ["the workbench's own code changed since this process started; restart "
-                                    "`workbench report --serve` (or --watch) to build with it"])
-        try:
-            return self._build(t0)
-        except InputError as exc:
-            return self._error(t0, [str(p) for p in exc.problems])
-        except SimulationError as exc:
-            return self._error(t0, [f"run failed: {exc}"])
+        self.stages = Stages()
+        with self.stages.current():
+            if (run_code(), report_code()) != self._code:
+                return self._error(t0, ["the workbench's own code changed since this process started; restart "
+                                        "`workbench report --serve` (or --watch) to build with it"])
+            try:
+                return self._build(t0)
+            except InputError as exc:
+                return self._error(t0, [str(p) for p in exc.problems])
+            except SimulationError as exc:
+                return self._error(t0, [f"run failed: {exc}"])
 
     def _build(self, t0: float) -> Published:
         from workbench.outputs import checked_out
         from workbench.report import runs as R
         from workbench.report.spec import load_spec
 
-        spec = load_spec(self.spec_path)
-        out = checked_out("report", spec.name, self.out_arg)
-        self.settle()
-        if self.out != out:
-            self.out = out
-            self._seed(out)
-        p = R.plan(spec, out, known=self.cache, defer=self._slow if self.preview else None)
-        fresh = [r for r in p.runs if r.key not in self.cache]
-        if self.preview and fresh:
-            self._preview(t0, spec, p, out)
-        from workbench.errors import InputError
+        from workbench.report.stages import stage
 
-        problems = []
-        for r in p.runs:
-            if r.key not in self.cache:
-                try:
-                    R.build(r, spec)      # the slow runs' controllers, built after the preview
-                except InputError as exc:
-                    problems.extend(exc.problems)
-        if problems:
-            raise InputError(list(dict.fromkeys(problems)))
+        with stage("spec loaded, runs keyed"):
+            spec = load_spec(self.spec_path)
+            out = checked_out("report", spec.name, self.out_arg)
+            with stage("earlier background work stopped"):
+                self.settle()
+            if self.out != out:
+                self.out = out
+                self._seed(out)
+            p = R.plan(spec, out, known=self.cache, defer=lambda r: True)    # keyed; controllers built below
+        fresh = [r for r in p.runs if r.key not in self.cache]
+        from workbench.report import background_runs
+
+        self.elsewhere = {}
+        away = background_runs.start([r for r in fresh if self._slow(r)], spec)   # on other cores from now on
+        try:
+            away_keys = {r.key for r in away.runs} if away is not None else set()
+            self._build_controllers([r for r in fresh if r.key not in away_keys], spec)
+            if self.preview and fresh:
+                self._preview(t0, spec, p, out)
+            if away is not None:
+                self._precompute(spec, p, out, away_keys)
+                with stage("waiting for the runs on workers"):
+                    failed = away.collect(self.cache)
+                self.elsewhere = dict(away.where)
+                self._build_controllers(failed, spec)
+        finally:
+            if away is not None:
+                away.close()
         runs_df, steps_df = R.execute(p, self.progress, self.cache)
         self._costs(p)
         for r in self._drawing:   # the preview's figures drawn so far (the report shows most of them too); its
@@ -193,6 +210,35 @@ class LiveReport:
                                            daemon=True, name="workbench-report-on-disk")
         self._finishing.start()
         return page
+
+    @staticmethod
+    def _build_controllers(runs: list[Any], spec: Any) -> None:
+        """Build the controllers of ``runs``; every input problem of all of them raised at once."""
+        from workbench.errors import InputError
+        from workbench.report import runs as R
+
+        problems = []
+        for r in runs:
+            try:
+                R.build(r, spec)
+            except InputError as exc:
+                problems.extend(exc.problems)
+        if problems:
+            raise InputError(list(dict.fromkeys(problems)))
+
+    def _precompute(self, spec: Any, p: Any, out: Path, away: set[str]) -> None:
+        """While the runs keyed ``away`` compute on workers: the other runs, then the start-pose study and
+        the stability tables of those runs, kept in the store by artifact key for the complete
+        report (which takes them from there where its keys are the same and makes the others)."""
+        from workbench.report import runs as R
+        from workbench.report.artifacts import Artifacts, staging
+        from workbench.report.document import precompute
+
+        runs_df, steps_df = R.execute(p, self.progress, self.cache, skip=lambda r: r.key in away)
+        tmp = staging(out)
+        self._scratch.append(tmp)
+        precompute(tmp, spec, [r for r in p.runs if r.key in self.cache], runs_df, steps_df,
+                   Artifacts(tmp, None, "skip", self.store), self.progress)
 
     def _costs(self, p: Any) -> None:
         for r in p.runs:
@@ -257,6 +303,9 @@ class LiveReport:
         """Keep the figures the renderers drew (all of a complete report's with ``wait``, else those
         done so far, stopping the others) and forget the renderers."""
         for r in self._drawing:
+            if not (wait and r.eager):
+                r.cancel(wait=False)      # all asked at once: their pools terminate together
+        for r in self._drawing:
             if wait and r.eager:
                 r.join()          # a failed draw is not kept: the next report draws it again (and says why)
             else:
@@ -274,7 +323,7 @@ class LiveReport:
             self._stop = not wait
             if not wait:
                 for r in self._drawing:
-                    r.cancel()
+                    r.cancel(wait=False)      # all asked at once: their pools terminate together
             t.join()
             self._finishing, self._stop = None, False
         self._harvest(wait)
@@ -310,6 +359,7 @@ class LiveReport:
 
     def _publish(self, page: Published) -> Published:
         page.cpu_s = _cpu() - self._cpu0
+        page.stages = self.stages.items()
         self.version = page.version
         self.last = page
         if self.publish is not None:
