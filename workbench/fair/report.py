@@ -185,7 +185,7 @@ def _markdown(fair: LoadedFairSpec, out: Path, tuned: list["Tuned"], ctx: Contex
               _md_table(timing.drop(columns=["loop_failure"], errors="ignore")), ""]
     lines += ["## Tuning: the same budget for every controller", "",
               f"Budget: {int(tuning['trials'].max() + tuning['failed_trials'].max())} evaluations per controller ({s.optimiser.sampler}, batch "
-              f"{s.optimiser.batch or 'one per worker, at least 4'}, seed {s.seed}); the first trial is the untuned "
+              f"{s.optimiser.batch or '4 per worker'}, seed {s.seed}); the first trial is the untuned "
               f"point where it lies inside the space, and the tuned form is the best on the training runs among the "
               f"untuned point and every trial (tuned ≤ untuned there; where no trial beat it, the tuned form is the "
               f"untuned one and `tuned_parameters.csv` leaves its values empty). Objective: "

@@ -134,11 +134,25 @@ class Pool:
             self.mode = f"local cluster ({self.workers} processes)"
 
     def run(self, chunks: list[list[Task]], batch: bool = True) -> list[list[dict[str, Any]]]:
-        """Outcomes of every chunk, in order (``batch=False``: every run in the one-run loop)."""
+        """Outcomes of every chunk, in order (``batch=False``: every run in the one-run loop).
+
+        The chunks are sent as one task per worker (chunk i to worker i mod workers), so that a
+        worker steps the runs of all its candidates in one lockstep batch: the cost of a step is
+        mostly per step, not per run (:mod:`workbench.batch`)."""
+        lanes = [list(range(w, len(chunks), self.workers)) for w in range(min(self.workers, len(chunks)))]
+        merged = [[task for i in lane for task in chunks[i]] for lane in lanes]
         if self.client is None:
-            return [run_chunk(c, False, batch) for c in chunks]
-        futures = self.client.map(run_chunk, chunks, [False] * len(chunks), [batch] * len(chunks), pure=False)
-        return list(self.client.gather(futures))
+            done = [run_chunk(c, False, batch) for c in merged]
+        else:
+            futures = self.client.map(run_chunk, merged, [False] * len(merged), [batch] * len(merged), pure=False)
+            done = list(self.client.gather(futures))
+        out: list[list[dict[str, Any]]] = [[] for _ in chunks]
+        for lane, outcomes in zip(lanes, done):
+            at = 0
+            for i in lane:
+                out[i] = outcomes[at:at + len(chunks[i])]
+                at += len(chunks[i])
+        return out
 
     def close(self) -> None:
         """Close the client and the local cluster (its scratch folder removed with it)."""

@@ -30,7 +30,7 @@ Layout::
 
     [optimiser]
     sampler = "cmaes"                      # "cmaes" (CMA-ES via cmaes) or "tpe"
-    batch = 0                              # trials evaluated together (0: one per worker)
+    batch = 0                              # trials evaluated together (0: 4 per worker)
 
     [[membership]]                         # membership parameters of one variable
     variable = "inputs.range_error"
@@ -107,7 +107,7 @@ class Optimiser(Definition):
     """The Optuna sampler."""
 
     sampler: Literal["cmaes", "tpe"] = Field("cmaes", description="cmaes: CMA-ES (cmaes package); tpe: Optuna's TPE")
-    batch: int = Field(0, ge=0, le=1000, description="trials evaluated together (0: one per worker, at least 4)")
+    batch: int = Field(0, ge=0, le=1000, description="trials evaluated together (0: 4 per worker, stepped in one batch per worker)")
 
 
 class Membership(Definition):

@@ -113,6 +113,30 @@ def objective_of(setup: Setup, candidates: list[Candidate], cases: list[Case], p
     return values, reasons, per_run
 
 
+#: trials asked and evaluated together per worker when the spec leaves ``optimiser.batch`` at 0: each
+#: worker steps its candidates' runs in one lockstep batch (4 × 8 runs of the paper spec).
+ROUND_PER_WORKER = 4
+
+
+def _quick_commits(storage: Any) -> None:
+    """SQLite in write-ahead-log mode with ``synchronous = NORMAL`` on the study's connections: a
+    commit no longer waits for the disk (Optuna commits every suggested parameter, 30 per trial of
+    the paper spec: 1.05 s per ask/tell of a 30-parameter CMA-ES trial, 0.42-0.78 s so, measured at
+    load 13-15 on the shared 2-core machine). The file stays
+    consistent if the process or the machine stops; only the last commits may be lost, which a
+    resumed study treats as trials that did not finish."""
+    from sqlalchemy import event
+
+    def pragmas(connection: Any, record: Any) -> None:
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    event.listen(storage.engine, "connect", pragmas)
+    storage.engine.dispose()      # the connection made while creating the tables takes them too
+
+
 def _storage(path: Path, setup: Setup) -> Any:
     """The Optuna storage at ``path``, refused if it is not SQLite or holds another study."""
     import optuna
@@ -128,6 +152,7 @@ def _storage(path: Path, setup: Setup) -> Any:
     url = f"sqlite:///{path.resolve()}"
     try:
         storage = optuna.storages.RDBStorage(url)
+        _quick_commits(storage)
         names = optuna.get_all_study_names(storage)
     except Exception as exc:   # an SQLite file that is not Optuna's: one located line
         raise InputError(Problem(source, "", f"not an Optuna study storage ({type(exc).__name__}: "
@@ -227,7 +252,7 @@ def run_study(setup: Setup, out: str | Path, pool: Pool, *, storage: str | Path 
         study.set_user_attr("baseline_error", reasons[0])
     baseline = study.user_attrs["baseline"]
     baseline = math.nan if baseline is None else float(baseline)
-    batch = s.optimiser.batch or max(4, pool.workers)
+    batch = s.optimiser.batch or ROUND_PER_WORKER * pool.workers
     while True:
         finished = sum(t.state in (TrialState.COMPLETE, TrialState.FAIL) for t in study.get_trials(deepcopy=False))
         left = budget - finished
