@@ -162,13 +162,16 @@ class Crossings:
         # the set at the crossings from the terms whose cut is above 0 there (the others shape to
         # <= 0, which the max with 0 ignores), at most ``fired`` per point: (points, fired, K)
         fired = max(1, int(np.count_nonzero(c > 0.0, axis=1).max(initial=0)))
-        terms = np.argsort(c <= 0.0, axis=1, kind="stable")[:, :fired, None]
-        cut = np.take_along_axis(c, terms[:, :, 0], axis=1)[:, :, None]
-        at = terms * (n - 1) + seg[:, None, :]
-        up = slopes.take(at) * (z - x[seg])[:, None, :] + mf.take(at + terms)          # np.interp's arithmetic
-        end_p, end_k = np.nonzero(z == x[-1])                         # np.interp: the last sample exactly
-        up[end_p, :, end_k] = mf[terms[end_p, :, 0], -1]
-        self.at_z = np.maximum((cut * up if product else np.minimum(cut, up)).max(axis=1), 0.0)
+        terms = np.argsort(c <= 0.0, axis=1, kind="stable")[:, :fired]
+        dz, last = z - x[seg], np.nonzero(z == x[-1])
+        self.at_z = np.zeros(z.shape)
+        for f in range(fired):                        # one (points, K) array at a time: memory stays small
+            term = terms[:, f:f + 1]
+            at = term * (n - 1) + seg
+            up = slopes.take(at) * dz + mf.take(at + term)                   # np.interp's arithmetic
+            up[last] = mf[term[last[0], 0], -1]                               # and its last sample exactly
+            cut = np.take_along_axis(c, term, axis=1)
+            np.maximum(self.at_z, cut * up if product else np.minimum(cut, up), out=self.at_z)
         dx = np.diff(x)
         w_area, w_moment = np.zeros(n), np.zeros(n)                   # the samples' weights in the area, moment
         w_area[:-1] += 0.5 * dx
