@@ -160,12 +160,12 @@ class Crossings:
         seg = np.clip(np.searchsorted(x, z.ravel(), side="right") - 1, 0, n - 2).reshape(z.shape)
         slopes = np.diff(mf, axis=1) / np.diff(x)[None, :]
         # the set at the crossings from the terms whose cut is above 0 there (the others shape to
-        # <= 0, which the max with 0 ignores), at most ``fired`` per point: (points, fired, K)
+        # <= 0, which the max with 0 ignores), at most ``fired`` per point, one slot at a time
         fired = max(1, int(np.count_nonzero(c > 0.0, axis=1).max(initial=0)))
         terms = np.argsort(c <= 0.0, axis=1, kind="stable")[:, :fired]
         dz, last = z - x[seg], np.nonzero(z == x[-1])
         self.at_z = np.zeros(z.shape)
-        for f in range(fired):                        # one (points, K) array at a time: memory stays small
+        for f in range(fired):                        # (points, K) arrays only: memory stays small
             term = terms[:, f:f + 1]
             at = term * (n - 1) + seg
             up = slopes.take(at) * dz + mf.take(at + term)                   # np.interp's arithmetic
