@@ -22,7 +22,10 @@ def _scalar(values: Mapping[str, Any], names: Sequence[str]) -> bool:
 
 def explain_exact(systems: Sequence[System], values: Mapping[str, Any]) -> dict[str, tuple[Any, dict[str, Any]]]:
     """Per output of ``systems``: crisp values and each rule's activation (label → value), at the
-    points ``values`` (input name → number or array)."""
+    points ``values`` (input name → number or array). Mamdani systems take the general path of
+    :mod:`~workbench.fuzzy.defuzzify` (scikit-fuzzy's upsampled grid, point by point), so the exact
+    engine gives scikit-fuzzy's numbers bit for bit; the fast path (exact to ~1e-15 relative, not
+    to the bit) builds lookup tables."""
     names = sorted({n for s in systems for n in s.inputs})
     scalar = _scalar(values, names)
     shape = np.broadcast_shapes(*(np.shape(values[n]) for n in names)) if names else ()
@@ -30,7 +33,7 @@ def explain_exact(systems: Sequence[System], values: Mapping[str, Any]) -> dict[
     points = int(np.prod(shape))
     for s in systems:
         xs = [np.broadcast_to(np.asarray(values[n], dtype=float), shape).ravel() for n in s.inputs]
-        y, acts = values_and_activations(s, xs or [np.zeros(max(1, points))])
+        y, acts = values_and_activations(s, xs or [np.zeros(max(1, points))], general=True)
         y = np.broadcast_to(y, (points,))   # an output no rule names reads no input: one NaN for all points
         if scalar:
             out[s.output] = (float(y[0]), {r.label: float(a[0]) for r, a in zip(s.rules, acts)})
