@@ -34,7 +34,8 @@ def _edit(old: str, new: str) -> str:
 @pytest.mark.parametrize("old, new, expected", [
     ("[Input2]", "[Input1]", "t.fis: line 22: section [Input1] appears twice (also line 14)"),
     ("Version=2.0", "Version", "t.fis: line 4: expected KEY=VALUE in [System], got 'Version'"),
-    ("Range=[0 30]", "Range=[0 X]", "t.fis: line 31: expected numbers, got '[0 X]'"),
+    ("Range=[0 30]", "Range=[0 X]", "t.fis: line 31: [Output1] Range: 'X' is not a finite number: a .fis number is "
+                                    "ASCII digits with an optional sign, point and exponent, like 2, -0.5 or 1e-3 (in '[0 X]')"),
     ("NumInputs=2", "NumInputs=32", "t.fis: [Input3]: missing section (file truncated?)"),   # 32 is allowed
     ("NumInputs=2", "NumInputs=1.5", "t.fis: line 5: NumInputs must be a whole number, got '1.5'"),
     ("NumInputs=2", "NumInputs=-1", "t.fis: line 5: NumInputs must be a whole number, got '-1'"),
@@ -108,9 +109,9 @@ def test_a_problem_the_rule_base_model_finds_is_located_at_the_fis_line_it_came_
     msgs = _messages(_edit("MF1='rancid':'trapmf',[0 0 1 3]", "MF1='rancid':'trimf',[3 0 1]"))
     assert msgs == ["t.fis: line 26 (inputs.food.terms.rancid): trimf parameters [a, b, c] must be in non-decreasing "
                     "order, got [3.0, 0.0, 1.0]"]
-    # the universe is the variable's: located at its section's line ([Input2] is line 22)
+    # the universe is located at its Range line ([Output1]'s Range is line 31)
     msgs = _messages(_edit("Range=[0 30]", "Range=[30 0]"))
-    assert len(msgs) == 1 and msgs[0].startswith("t.fis: line 29 (outputs.tip.universe)"), msgs
+    assert len(msgs) == 1 and msgs[0].startswith("t.fis: line 31 (outputs.tip.universe)"), msgs
     # a rule's weight past 1: rules[1] is the second rule line, 39 (not rules[10] or rules[1x])
     msgs = _messages(_edit("2 0, 2 (1) : 1", "2 0, 2 (2) : 1"))
     assert len(msgs) == 1 and msgs[0].startswith("t.fis: line 39 (rules[1].weight)"), msgs

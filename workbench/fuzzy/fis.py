@@ -34,6 +34,7 @@ activations of each output term and then takes the max over terms: for ``max`` b
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -53,10 +54,16 @@ METHODS = {
     "AggMethod": ("aggregation", {"max": "max", "sum": "sum", "probor": "probabilistic_sum"}),
     "DefuzzMethod": ("defuzzification", {m: m for m in ("centroid", "bisector", "mom", "som", "lom", "wtaver", "wtsum")}),
 }
-_SECTION = re.compile(r"^\[(\w+)\]$")
+_SECTION = re.compile(r"^\[(\w+)\]$", re.ASCII)
 _MF = re.compile(r"^'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]$")
 _MF_QUOTE = re.compile(r"^'(.*'.*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]$")   # a term name with a ' inside
-_RULE = re.compile(r"^([-\d.\s]+),([-\d.\s]+)\(([-\d.eE+\s]+)\)\s*:\s*(\d+)$")
+_RULE = re.compile(r"^([-\d.\s]+),([-\d.\s]+)\(([-\d.eE+\s]+)\)\s*:\s*(\d+)$", re.ASCII)
+#: A number as MATLAB writes and reads it in a ``.fis`` file: ASCII digits with an optional sign, point
+#: and exponent (``2``, ``-0.5``, ``.5``, ``3.``, ``1e-3``). Python's ``float`` also reads ``1_0`` (a digit
+#: separator), other scripts' digits (``３``, ``٣``), ``inf``, ``nan`` and ``infinity``; MATLAB's reader
+#: takes none of them as a number, so neither do we.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?", re.ASCII)
+_NUMBER_FORM = "a .fis number is ASCII digits with an optional sign, point and exponent, like 2, -0.5 or 1e-3"
 _OUTPUT_KINDS = (*SHAPES, "constant", "linear")
 
 
@@ -116,16 +123,30 @@ def _name(raw: str, source: str, line: int, what: str, problems: list[Problem]) 
     return inner
 
 
-def _nums(v: str, source: str, where: str) -> list[float]:
-    try:
-        return [float(x) for x in v.strip().strip("[]").replace(",", " ").split()]
-    except ValueError:
-        raise InputError(Problem(source, where, f"expected numbers, got {v[:80]!r}")) from None
+def _number_problem(cell: str) -> str:
+    """Why ``cell`` is not a finite ``.fis`` number ("" when it is)."""
+    if not _NUMBER.fullmatch(cell):
+        return f"{cell[:40]!r} is not a finite number: {_NUMBER_FORM}"
+    return "" if math.isfinite(float(cell)) else f"{cell[:40]} is beyond the largest double (about 1.8e308)"
+
+
+def _nums(v: str, source: str, line: int, key: str, problems: list[Problem] | None = None) -> list[float]:
+    """The numbers of the value ``v`` of ``key`` at ``line`` (``[0 10]``, ``[1.5,0]``, ``3``). A cell
+    that is not a number is refused, located: appended to ``problems`` (and ``[]`` returned, so the
+    file's other problems are still found) or, without ``problems``, raised."""
+    cells = v.strip().strip("[]").replace(",", " ").split()
+    found = [Problem(source, f"line {line}", f"{key}: {why} (in {v[:80]!r})") for why in map(_number_problem, cells) if why]
+    if found and problems is None:
+        raise InputError(found)
+    if found:
+        problems += found
+        return []
+    return [float(x) for x in cells]
 
 
 def _count(secs: dict[str, Any], sec: str, key: str, source: str, most: int) -> int:
     line, value = _get(secs, sec, key, source)
-    nums = _nums(value, source, f"line {line}")
+    nums = _nums(value, source, line, f"[{sec}] {key}")
     if len(nums) != 1 or nums[0] != int(nums[0]) or not 0 <= nums[0]:
         raise InputError(Problem(source, f"line {line}", f"{key} must be a whole number, got {value!r}"))
     if nums[0] > most:
@@ -151,12 +172,13 @@ def _variable(secs: dict[str, Any], sec: str, source: str, kinds: tuple[str, ...
     if msg:
         problems.append(Problem(source, f"line {line}", f"name {name!r} {msg}"))
     rng_line, rng = _get(secs, sec, "Range", source)
-    universe = _nums(rng, source, f"line {rng_line}")
+    universe = _nums(rng, source, rng_line, f"[{sec}] Range", problems)
     terms: dict[str, Any] = {}
     names: list[str] = []
     seen: dict[str, int] = {}
     group = "inputs" if sec.startswith("Input") else "outputs"
     where[f"{group}.{name}"] = secs[sec][0]
+    where[f"{group}.{name}.universe"] = rng_line
     for m in range(1, _count(secs, sec, "NumMFs", source, MAX_TERMS) + 1):
         mline, value = _get(secs, sec, f"MF{m}", source)
         mm = _MF.match(value)
@@ -167,8 +189,10 @@ def _variable(secs: dict[str, Any], sec: str, source: str, kinds: tuple[str, ...
                                     if quoted else f"expected 'NAME':'shape',[params], got {value[:80]!r}"))
             names.append("")
             continue
-        tname, shape, params = mm.group(1), mm.group(2), _nums(mm.group(3), source, f"line {mline}")
+        tname, shape, params = mm.group(1), mm.group(2), _nums(mm.group(3), source, mline, f"[{sec}] MF{m}", problems)
         names.append(tname)
+        if not params and mm.group(3).strip():
+            continue     # its numbers are refused above; the name still counts for the rules' indices
         if tname in seen:
             problems.append(Problem(source, f"line {mline}", f"MF{m} of {sec} '{name}' repeats the term name '{tname}' "
                                                              f"of line {seen[tname]}; term names must differ"))
@@ -255,8 +279,12 @@ def loads_fis(text: str, source: str = "fis") -> Any:
             problems.append(Problem(source, f"line {line}", f"expected {n_in} input and {n_out} output indices, got "
                                                             f"{len(ins)} and {len(outs)}"))
             continue
-        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(rm.group(3)),
-                                "join": "and" if rm.group(4) == "1" else "or"}
+        weight = rm.group(3).strip()
+        why = _number_problem(weight)
+        if why:
+            problems.append(Problem(source, f"line {line}", f"rule weight: {why}"))
+            continue
+        rule: dict[str, Any] = {"if": {}, "then": {}, "weight": float(weight), "join": "and" if rm.group(4) == "1" else "or"}
         if rm.group(4) not in ("1", "2"):
             problems.append(Problem(source, f"line {line}", f"connective must be 1 (AND) or 2 (OR), got {rm.group(4)}"))
         for sec_kind, idx, target in (("Input", ins, "if"), ("Output", outs, "then")):
