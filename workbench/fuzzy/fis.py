@@ -136,9 +136,9 @@ def _nums(v: str, source: str, line: int, key: str, problems: list[Problem] | No
     file's other problems are still found) or, without ``problems``, raised."""
     cells = v.strip().strip("[]").replace(",", " ").split()
     found = [Problem(source, f"line {line}", f"{key}: {why} (in {v[:80]!r})") for why in map(_number_problem, cells) if why]
-    if found and problems is None:
-        raise InputError(found)
     if found:
+        if problems is None:
+            raise InputError(found)
         problems += found
         return []
     return [float(x) for x in cells]
