@@ -112,3 +112,13 @@ def test_digits_of_other_scripts_are_no_rule_indices(old: str, new: str) -> None
 def test_a_section_header_is_ascii() -> None:
     # [Input١] is no [Input1]: it is a line of [System] that is not KEY=VALUE
     assert _messages(_edit("[Input1]", "[Input١]")) == ["t.fis: line 14: expected KEY=VALUE in [System], got '[Input١]'"]
+
+
+def test_long_cells_and_values_are_quoted_to_40_and_80_characters() -> None:
+    cell = "1" * 49 + "_"                  # 50 characters: the message quotes its first 40
+    value = "[0 " + "5 " * 40 + cell + "]"  # longer than 80: quoted to its first 80
+    assert _messages(_edit("Range=[0 30]", f"Range={value}")) == [
+        f"t.fis: line 31: [Output1] Range: {cell[:40]!r} is not a finite number: {FORM} (in {value[:80]!r})"]
+    big = "9" * 320                         # 9.99…e319: past the largest double
+    assert _messages(_edit("Range=[0 30]", f"Range=[0 {big}]")) == [
+        f"t.fis: line 31: [Output1] Range: {big[:40]} is beyond the largest double (about 1.8e308) (in {f'[0 {big}]'[:80]!r})"]
