@@ -138,19 +138,21 @@ def test_printable_ascii_names_with_spaces_are_written_and_others_refused_where_
     text = """name = "x"
 [inputs."fóod"]
 universe = [0.0, 10.0]
-terms.bad = {shape = "trimf", params = [0.0, 0.0, 10.0]}
-[outputs.tip]
+terms."bäd" = {shape = "trimf", params = [0.0, 0.0, 10.0]}
+[outputs."típ"]
 universe = [0.0, 30.0]
 terms."chéap" = {shape = "trimf", params = [0.0, 0.0, 30.0]}
 [[rules]]
-if = {"fóod" = "bad"}
-then = {tip = "chéap"}
+if = {"fóod" = "bäd"}
+then = {"típ" = "chéap"}
 """
     bad = loads(text).model_copy(update={"name": "Trinkgeld–Rechner"})
     assert [str(p) for p in fis_problems(bad, "OUT")] == [
         "OUT: name: .fis cannot hold the name 'Trinkgeld–Rechner': it is not printable ASCII; rename it first",
         "OUT: inputs.fóod: .fis cannot hold the name 'fóod': it is not printable ASCII; rename it first",
-        "OUT: outputs.tip.terms.chéap: .fis cannot hold the name 'chéap': it is not printable ASCII; rename it first"]
+        "OUT: outputs.típ: .fis cannot hold the name 'típ': it is not printable ASCII; rename it first",
+        "OUT: inputs.fóod.terms.bäd: .fis cannot hold the name 'bäd': it is not printable ASCII; rename it first",
+        "OUT: outputs.típ.terms.chéap: .fis cannot hold the name 'chéap': it is not printable ASCII; rename it first"]
 
 
 def test_a_hedge_other_than_not_is_refused_at_its_clause() -> None:
