@@ -68,3 +68,10 @@ def test_every_bad_mf_line_of_a_section_is_reported_and_indices_stay_right() -> 
     assert _messages(text) == ["t.fis: line 18: expected 'NAME':'shape',[params], got 'poor'",
                                "t.fis: line 20: MF3 of Input1 'service' repeats the term name 'good' of line 19; "
                                "term names must differ"]
+
+
+def test_a_variable_without_terms_is_located_at_its_section() -> None:
+    # [Input2] (line 22) declares NumMFs=0; the rules no longer name food
+    text = (TIPPER.replace("NumMFs=2\nMF1='rancid':'trapmf',[0 0 1 3]\nMF2='delicious':'trapmf',[7 9 10 10]", "NumMFs=0")
+            .replace("1 1, 1 (1) : 2", "1 0, 1 (1) : 2").replace("3 2, 3 (1) : 2", "3 0, 3 (1) : 2"))
+    assert _messages(text) == ["t.fis: line 22 (inputs.food.terms): needs 1 item(s), got 0"]
