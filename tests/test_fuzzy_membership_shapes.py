@@ -32,8 +32,8 @@ CASES = [
     ("gbellmf", [2.0, 3.0, 4.5]), ("gbellmf", [0.5, 1.0, -1.0]),
     ("sigmf", [5.0, -1.5]), ("sigmf", [2.0, 4.0]),
     ("smf", [1.0, 6.0]), ("smf", [-2.0, 0.0]),
-    ("zmf", [2.0, 7.0]), ("zmf", [0.0, 1.0]),
-    ("pimf", [0.0, 2.0, 5.0, 9.0]), ("pimf", [1.0, 3.0, 3.0, 6.0]), ("pimf", [-1.0, 1.0, 7.0, 8.0]),
+    ("zmf", [2.0, 7.0]), ("zmf", [0.0, 1.0]), ("zmf", [-2.5, -1.0]),            # a midpoint below 0 too
+    ("pimf", [0.0, 2.0, 5.0, 9.0]), ("pimf", [1.0, 3.0, 3.0, 6.0]), ("pimf", [-1.0, 1.0, 7.0, 8.0]), ("pimf", [-2.9, -2.5, -1.5, -0.5]),
     ("dsigmf", [2.0, 3.0, 7.0, 3.0]), ("dsigmf", [1.0, 1.0, 5.0, 2.0]),
     ("psigmf", [2.0, 3.0, 7.0, -3.0]), ("psigmf", [0.0, 2.0, 6.0, -1.0]),
 ]
@@ -150,3 +150,18 @@ def test_universe_is_evenly_spaced_from_lo_to_hi() -> None:
     u = universe(-3, 7, 11)                      # integers in: floats out, both ends included
     assert u.dtype == np.float64 and u.tolist() == [float(v) for v in range(-3, 8)]
     assert universe(0, 1, 201.0).shape == (201,)  # a resolution read as a float still counts points
+
+
+def test_single_precision_universes_are_sampled_in_double_precision() -> None:
+    # the universe's float32 values, each exactly a double, give the double-precision shape
+    u32 = np.linspace(-3.0, 12.0, 301, dtype=np.float32)
+    for shape, params in CASES:
+        np.testing.assert_array_equal(sample(shape, params, u32), sample(shape, params, u32.astype(np.float64)))
+        np.testing.assert_array_equal(library_sample(shape, params, u32), _library(shape, u32.astype(np.float64), params))
+    assert sample("gaussmf", [0.0, 1.0], u32).dtype == np.float64
+
+
+def test_the_library_reference_overflows_quietly_too() -> None:
+    # scikit-fuzzy's sigmf at exp(800): 1/(1 + inf) = 0 with no FloatingPointError, as sample() does
+    with np.errstate(all="raise"):
+        np.testing.assert_array_equal(library_sample("sigmf", [0.0, -1.0], np.array([800.0, 0.0])), [0.0, 0.5])
