@@ -1,38 +1,15 @@
 """When a rule file does not validate, the cross-checks of its valid parts still run
 (``definition._salvage``): on the system type the file names (Mamdani when it names none that
 exists), never on the parts that failed, and never crashing on a table of the wrong kind. Each
-message is worked out from the edit by hand."""
+message is worked out by hand from one edit of the small system of ``test_fuzzy_definition_messages``."""
 
 from __future__ import annotations
 
 import pytest
 from pydantic import ValidationError
 
-from workbench.errors import InputError
+from tests.test_fuzzy_definition_messages import BASE, said
 from workbench.fuzzy.definition import RuleBase
-from workbench.fuzzy.io import loads
-
-BASE = '''
-name = "tiny"
-[inputs.x]
-universe = [0.0, 1.0]
-terms.low = { shape = "trimf", params = [0.0, 0.0, 1.0] }
-terms.high = { shape = "trimf", params = [0.0, 1.0, 1.0] }
-[outputs.y]
-universe = [0.0, 10.0]
-terms.small = { shape = "trimf", params = [0.0, 0.0, 10.0] }
-terms.big = { shape = "trimf", params = [0.0, 10.0, 10.0] }
-[[rules]]
-if = { x = "low" }
-then = { y = "small" }
-'''
-
-
-def said(text: str) -> list[str]:
-    with pytest.raises(InputError) as info:
-        loads(text, "f.toml")
-    return [str(p) for p in info.value.problems]
-
 
 def test_tables_of_the_wrong_kind_are_reported_not_crashed_on() -> None:
     text = BASE.replace('name = "tiny"', 'name = "tiny"\ninputs = 5\nrules = 3').split("[inputs.x]")[0]
@@ -52,9 +29,11 @@ def test_a_type_that_does_not_exist_is_checked_as_mamdani() -> None:
 
 
 def test_a_variable_with_a_bad_name_is_left_out_of_the_rule_checks() -> None:
-    # " x" is refused for its name; the rule's unknown term 'lo' on it is not reported as well
+    # " x" is refused for its name; the first rule's unknown term 'lo' on it is not reported as
+    # well, and the second rule's x is unknown among the inputs left (z)
     text = BASE.replace("[inputs.x]", '[inputs." x"]').replace('if = { x = "low" }', 'if = { " x" = "lo" }')
-    assert said(text) == ["f.toml: inputs. x: name ' x' must not start or end with a space"]
+    assert said(text) == ["f.toml: inputs. x: name ' x' must not start or end with a space",
+                          "f.toml: rules[1].if.x: unknown input 'x'; inputs: z"]
 
 
 def test_nul_in_free_text_is_refused_by_the_model_in_these_words() -> None:

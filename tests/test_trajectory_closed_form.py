@@ -13,20 +13,9 @@ from scipy.interpolate import BSpline, CubicSpline
 
 import workbench.smoothing
 from workbench import trajectory
+from tests.test_trajectory_csv import problems, write
 from workbench.errors import InputError
 from workbench.trajectory import Circle, CsvTrajectory, Figure8, read_points, reference_signals
-
-
-def write(tmp_path, text: str):
-    path = tmp_path / "traj.csv"
-    path.write_text(text, encoding="utf-8")
-    return path
-
-
-def problems(path) -> list[str]:
-    with pytest.raises(InputError) as info:
-        read_points(path, "s.toml", "trajectory.path")
-    return [str(p) for p in info.value.problems]
 
 
 @pytest.mark.parametrize("period, ts", [(1.0, 0.1), (2.0, 0.2)])
