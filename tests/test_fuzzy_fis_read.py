@@ -75,3 +75,46 @@ def test_a_variable_without_terms_is_located_at_its_section() -> None:
     text = (TIPPER.replace("NumMFs=2\nMF1='rancid':'trapmf',[0 0 1 3]\nMF2='delicious':'trapmf',[7 9 10 10]", "NumMFs=0")
             .replace("1 1, 1 (1) : 2", "1 0, 1 (1) : 2").replace("3 2, 3 (1) : 2", "3 0, 3 (1) : 2"))
     assert _messages(text) == ["t.fis: line 22 (inputs.food.terms): needs 1 item(s), got 0"]
+
+
+def test_every_bad_rule_line_is_reported_each_with_all_its_problems() -> None:
+    rules = "1 1, 1 (1)\n1.5 0, 2 (1) : 1\n3 2 1, 3 (1) : 2\n1 1, 1 (e) : 1\n4 5, 1 (1) : 1\n1 1, 1 (1) : 1\n"
+    text = TIPPER.replace("NumRules=3", "NumRules=6").split("[Rules]")[0] + "[Rules]\n" + rules
+    assert _messages(text) == [
+        "t.fis: line 38: expected 'i1 i2 ..., o1 ... (weight) : 1|2', got '1 1, 1 (1)'",
+        "t.fis: line 39: term indices must be whole numbers",
+        "t.fis: line 40: expected 2 input and 1 output indices, got 3 and 1",
+        "t.fis: line 41: rule weight: 'e' is not a finite number: a .fis number is ASCII digits with an optional sign, "
+        "point and exponent, like 2, -0.5 or 1e-3",
+        "t.fis: line 42: input 1 ('service') term index 4 is out of range 1..3",
+        "t.fis: line 42: input 2 ('food') term index 5 is out of range 1..2",
+        "t.fis: line 42: a rule needs at least one input and one output index"]      # both its inputs were refused
+    long = "1 1, 1 (1) " + "x" * 90
+    assert _messages(TIPPER.replace("1 1, 1 (1) : 2", long)) == [
+        f"t.fis: line 38: expected 'i1 i2 ..., o1 ... (weight) : 1|2', got {long[:80]!r}"]
+
+
+def test_a_value_may_hold_an_equals_sign_and_a_long_bad_line_is_quoted_to_80() -> None:
+    assert loads_fis(TIPPER.replace("Name='tipper'", "Name='tip=top'")).name == "tip=top"   # the first = splits
+    long = "Version" + "2" * 90
+    assert _messages(TIPPER.replace("Version=2.0", long)) == [
+        f"t.fis: line 4: expected KEY=VALUE in [System], got {long[:80]!r}"]
+
+
+def test_the_default_source_and_the_system_keys_located() -> None:
+    with pytest.raises(InputError) as exc:
+        loads_fis(TIPPER.replace("NumRules=3", "NumRules=x"))
+    assert [str(p) for p in exc.value.problems] == [
+        "fis: line 7: [System] NumRules: 'x' is not a finite number: a .fis number is ASCII digits with an optional "
+        "sign, point and exponent, like 2, -0.5 or 1e-3 (in 'x')"]
+    assert _messages(TIPPER.replace("Name='tipper'\n", "")) == ["t.fis: [System] Name: missing (file truncated?)"]
+    # a method the model refuses is located at its own line (DefuzzMethod is line 12)
+    assert _messages(TIPPER.replace("DefuzzMethod='centroid'", "DefuzzMethod='wtaver'")) == [
+        "t.fis: line 12 (inference.defuzzification): 'wtaver' is not a mamdani method; valid: centroid, bisector, mom, "
+        "som, lom"]
+
+
+def test_a_sugeno_file_keeps_the_methods_after_its_fixed_ones() -> None:
+    # ImpMethod and AggMethod are skipped in a Sugeno file; DefuzzMethod after them is still read
+    sugeno = (ROOT / "rulebases" / "examples" / "tipper_sugeno.fis").read_text()
+    assert loads_fis(sugeno.replace("DefuzzMethod='wtaver'", "DefuzzMethod='wtsum'")).defuzzification == "wtsum"
