@@ -118,3 +118,17 @@ def test_a_sugeno_file_keeps_the_methods_after_its_fixed_ones() -> None:
     # ImpMethod and AggMethod are skipped in a Sugeno file; DefuzzMethod after them is still read
     sugeno = (ROOT / "rulebases" / "examples" / "tipper_sugeno.fis").read_text()
     assert loads_fis(sugeno.replace("DefuzzMethod='wtaver'", "DefuzzMethod='wtsum'")).defuzzification == "wtsum"
+
+
+def test_a_rule_line_after_a_refused_one_and_an_index_after_a_refused_one_are_still_checked() -> None:
+    from tests.test_fuzzy_fis_write import TWO
+
+    text = TIPPER.replace("1 1, 1 (1) : 2", "0 0, 1 (1) : 2").replace("2 0, 2 (1) : 1", "4 1, 1 (1) : 1")
+    assert _messages(text) == ["t.fis: line 38: a rule needs at least one input and one output index",
+                               "t.fis: line 39: input 1 ('service') term index 4 is out of range 1..3"]
+    # a negated first consequent (TWO's first rule, line 44) is refused; the second (heater = on) is still
+    # read, so the rule is not also reported empty
+    with pytest.raises(InputError) as exc:
+        loads_fis(TWO.replace("1 0, 1 2 (1) : 1", "1 0, -1 2 (1) : 1"), "two.fis")
+    assert [str(p) for p in exc.value.problems] == [
+        "two.fis: line 44: output 1: a negated consequent (-1) has no form here; write the rule with the complement term"]
