@@ -5,6 +5,7 @@ message is worked out by hand from one edit of the small system of ``test_fuzzy_
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from pydantic import ValidationError
 
@@ -42,3 +43,26 @@ def test_nul_in_free_text_is_refused_by_the_model_in_these_words() -> None:
         RuleBase.model_validate({"name": "t", "description": "a\x00b", "inputs": {}, "outputs": {}, "rules": []})
     assert [e["msg"] for e in info.value.errors() if e["loc"] == ("description",)] == [
         "Value error, must not contain NUL characters"]
+
+
+def test_every_misplaced_term_of_a_variable_is_reported() -> None:
+    # a Sugeno system: both constant inputs and both membership-shaped outputs are named
+    text = (BASE.replace('name = "tiny"', 'name = "tiny"\ntype = "sugeno"')
+            .replace('terms.low = { shape = "trimf", params = [0.0, 0.0, 1.0] }', 'terms.low = { shape = "constant", params = [0.0] }')
+            .replace('terms.high = { shape = "trimf", params = [0.0, 1.0, 1.0] }', 'terms.high = { shape = "constant", params = [1.0] }'))
+    sugeno_out = "a Sugeno output takes constant [z] or linear [p1, ..., pn, c] terms, not trimf"
+    assert said(text) == ["f.toml: inputs.x.terms.low: constant is a Sugeno consequent; an input needs a membership shape",
+                          "f.toml: inputs.x.terms.high: constant is a Sugeno consequent; an input needs a membership shape",
+                          f"f.toml: outputs.y.terms.small: {sugeno_out}", f"f.toml: outputs.y.terms.big: {sugeno_out}"]
+
+
+def test_a_difference_of_sigmoids_below_zero_leaves_the_unit_interval() -> None:
+    # dsigmf(x; 0.3, 20, 0.7, 5) = 1/(1 + e^(−20(x − 0.3))) − 1/(1 + e^(−5(x − 0.7))): below 0 near x = 0,
+    # below 1 everywhere; its min and max on the 201 points of [0, 1], from the formula
+    x = np.linspace(0.0, 1.0, 201)
+    mf = 1 / (1 + np.exp(-20 * (x - 0.3))) - 1 / (1 + np.exp(-5 * (x - 0.7)))
+    assert mf.min() < -0.02 and 0 < mf.max() < 1
+    text = BASE.replace('terms.any = { shape = "trapmf", params = [0.0, 0.0, 1.0, 1.0] }',
+                        'terms.any = { shape = "dsigmf", params = [0.3, 20.0, 0.7, 5.0] }')
+    assert said(text) == [f"f.toml: inputs.z.terms.any: dsigmf [0.3, 20.0, 0.7, 5.0] leaves [0, 1] on the universe "
+                          f"(min {mf.min():.3g}, max {mf.max():.3g})"]
