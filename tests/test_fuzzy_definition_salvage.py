@@ -11,6 +11,7 @@ from pydantic import ValidationError
 
 from tests.test_fuzzy_definition_messages import BASE, said
 from workbench.fuzzy.definition import RuleBase
+from workbench.fuzzy.io import loads
 
 def test_tables_of_the_wrong_kind_are_reported_not_crashed_on() -> None:
     text = BASE.replace('name = "tiny"', 'name = "tiny"\ninputs = 5\nrules = 3').split("[inputs.x]")[0]
@@ -66,3 +67,21 @@ def test_a_difference_of_sigmoids_below_zero_leaves_the_unit_interval() -> None:
                         'terms.any = { shape = "dsigmf", params = [0.3, 20.0, 0.7, 5.0] }')
     assert said(text) == [f"f.toml: inputs.z.terms.any: dsigmf [0.3, 20.0, 0.7, 5.0] leaves [0, 1] on the universe "
                           f"(min {mf.min():.3g}, max {mf.max():.3g})"]
+
+
+def test_paragraph_separators_and_lone_surrogates_are_no_name() -> None:
+    from workbench.fuzzy.definition import name_problem
+
+    # Unicode categories Zp (U+2029) and Cs (a lone surrogate, reachable only from Python) break a name
+    assert name_problem("a\u2029b") == "must not contain control characters (found U+2029)"
+    assert name_problem("a\ud800b") == "must not contain control characters (found U+D800)"
+
+
+def test_the_join_of_a_one_clause_rule_does_not_make_it_another_rule() -> None:
+    # one clause: "and" and "or" are the same rule, so a different conclusion contradicts it
+    text = BASE.replace('if = { x = "high" }\nthen = { y = "big" }', 'if = { x = "low" }\njoin = "or"\nthen = { y = "big" }')
+    assert said(text) == ["f.toml: rules[1]: contradicts rules[0]: same if clauses but y is big here and small there"]
+    # two clauses joined differently are different rules: no contradiction
+    two = BASE.replace('if = { x = "low" }', 'if = { x = "low", z = "any" }').replace(
+        'if = { x = "high" }\nthen = { y = "big" }', 'if = { x = "low", z = "any" }\njoin = "or"\nthen = { y = "big" }')
+    assert loads(two).rules[1].join == "or"
