@@ -25,11 +25,13 @@ ROOT = Path(__file__).resolve().parents[1]
 TIMING = ("wall_time_s", "compute_time_median_s", "compute_time_p95_s", "compute_time_max_s", "compute_time_total_s",
           "deadline_misses")
 
+# 96 runs: batched sweeps cut 24 runs into two chunks of 12 (workbench.sweep.chunks), one per
+# worker, so the kill came after both had finished about one run in ten; 96 are six chunks.
 LONGER = f"""
 scenario = "{ROOT / 'scenarios' / 'paper.toml'}"
 controllers = ["kanayama"]
 seed = 11
-samples = 24
+samples = 96
 steps = "every 10"
 [set]
 "scenario.simulation.duration" = 6.0
@@ -212,8 +214,8 @@ def test_a_worker_killed_mid_sweep_loses_no_run(tmp_path):
         at_kill = len((out / "runs.csv").read_text().splitlines()) - 1
         stdout, stderr = sweep.communicate(timeout=600)
         assert sweep.returncode == 0, stderr
-        assert at_kill < 24, "the sweep had finished before the kill; the test proves nothing"
-        assert "24 ok, 0 failed" in stdout, stdout
+        assert at_kill < 96, "the sweep had finished before the kill; the test proves nothing"
+        assert "96 ok, 0 failed" in stdout, stdout
         remote = _comparable(out / "runs.csv")
         assert remote.index.is_unique and (remote["status"] == "ok").all()
         local = _local(tmp_path, LONGER)
@@ -237,7 +239,7 @@ def test_a_worker_killed_mid_sweep_loses_no_run(tmp_path):
         pd.testing.assert_frame_equal(resumed, local, check_exact=False, rtol=1e-9, atol=0)
         steps = pd.read_csv(again / "steps.csv", dtype={"run_id": str})
         assert not steps.duplicated(["run_id", "step"]).any()
-        assert steps.groupby("run_id")["step"].apply(list).tolist() == [list(range(0, 61, 10))] * 24
+        assert steps.groupby("run_id")["step"].apply(list).tolist() == [list(range(0, 61, 10))] * 96
     finally:
         c.stop()
 
