@@ -225,3 +225,22 @@ def test_a_steps_file_cut_inside_its_header_runs_every_run_again(make):
     assert steps.read_text(encoding="utf-8") == ",".join(STEP_COLUMNS) + "\n"
     assert again.notes[-1] == (f"note: repaired {steps}: removed 1 partial last line, "
                                "2 incomplete step blocks (those runs run again)")
+
+
+def test_the_manifest_records_each_documented_key_in_a_stable_layout(make):
+    """sweep.json (docs/sweeps.md): every key with the value the sweep had, sorted and indented by
+    two so that the manifests of two sweeps compare line by line."""
+    from workbench.manifest import library_versions, platform_info
+
+    store = make("parquet")
+    store.write_manifest("workbench sweep store.toml", 2)
+    text = (store.out / "sweep.json").read_text(encoding="utf-8")
+    data = json.loads(text)
+    assert text == json.dumps(data, indent=2, sort_keys=True) + "\n"
+    spec = store.plan.spec
+    assert data["format"] == "parquet" and data["tasks"] == 2 and data["command"] == "workbench sweep store.toml"
+    assert data["spec"] == str(spec.path) and data["spec_sha256"] == spec.sha256 and data["spec_key"] == store.plan.key
+    assert data["platform"] == json.loads(json.dumps(platform_info()))
+    assert data["versions"] == json.loads(json.dumps(library_versions()))
+    assert data["report"] == json.loads(json.dumps(spec.spec.report.model_dump(mode="json")))
+    assert data["columns"] == store.columns and data["samples"] == spec.spec.samples
