@@ -70,3 +70,21 @@ def test_names_select_any_mutant_of_the_same_source_by_glob():
     assert mutation.rerunnable(previous, "s", ["*f__mutmut_*"]) == ["w.f__mutmut_1", "w.f__mutmut_3"]
     assert mutation.rerunnable(previous, "s") == ["w.f__mutmut_3", "w.h__mutmut_4"]      # survivors and unfinished
     assert mutation.rerunnable(previous, "other source", ["*"]) is None
+
+
+def test_nothing_to_re_test_runs_no_mutant(tmp_path, monkeypatch, capsys):
+    # `mutmut run` with no names runs every mutant: a glob that matches nothing (or a run with no
+    # survivor) must stop before mutmut starts, keeping the earlier entry
+    previous = {"source_sha256": None, "killed_names": ["w.f__mutmut_1"], "survived": [], "total": 1, "killed": 1}
+    (tmp_path / "src.py").write_text("x = 1\n")
+    monkeypatch.setattr(mutation, "prepare", lambda *a: ["tests/t.py"])
+    monkeypatch.setattr(mutation, "mutmut", lambda *a, **k: (_ for _ in ()).throw(AssertionError("mutmut started")))
+    import hashlib
+    work = tmp_path / "m"
+    (work).mkdir()
+    (work / "src.py").write_text("x = 1\n")
+    previous["source_sha256"] = hashlib.sha256(b"x = 1\n").hexdigest()
+    spec = {"source": "src.py", "tests": []}
+    assert mutation.run_module("m", spec, {}, None, tmp_path, 1, True, previous, ["*g__mutmut_*"]) == previous
+    assert mutation.run_module("m", spec, {}, None, tmp_path, 1, True, previous) == previous
+    assert "matches *g__mutmut_*" in capsys.readouterr().out

@@ -304,6 +304,10 @@ def run_module(module: str, spec: dict, cfg: dict, rev: str | None, base: Path, 
         return previous or {"module": module, "error": "no run to re-test by name", "wall_s": 0.0}
     if previous is not None and again is None:
         print(f"   {module}: no earlier complete run of this source; measuring every mutant", flush=True)
+    if again is not None and not again:   # mutmut run with no names would run every mutant
+        print(f"   {module}: no mutant of the earlier run to test again"
+              + (f" matches {', '.join(names)}" if names else " (it left no survivor)"), flush=True)
+        return previous or {}
     print(f"== {module}: {spec['source']} against {len(tests)} test selection(s)"
           + (f", {len(again)} mutant(s) of the earlier run only" if again is not None else ""), flush=True)
     load = os.getloadavg()[0]
